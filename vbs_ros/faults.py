@@ -35,11 +35,11 @@ import difflib
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from vbs_ros.config.loader import read_yaml
+from vbs_ros.enums import IdentityEnum
 from vbs_ros.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -64,7 +64,7 @@ __all__ = [
 _CLOCK_EPSILON_S = 1e-9
 
 
-class FaultKind(Enum):
+class FaultKind(IdentityEnum):
     """The kinds of fault (the ``kind`` of an entry)."""
 
     PUMP_STUCK = 'pump_stuck'

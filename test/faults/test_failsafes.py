@@ -133,13 +133,13 @@ def test_a_pump_lost_in_a_held_hover_goes_on_on_the_other_tank():
     # After the hover: drain tank 1 to the target only, and DONE at the surface.
     state, directive = step(state, lost, t=650.0)
     assert state.phase is Phase.SURFACE and directive.open_loop_rpm == (-1500.0, 0.0)
-    state, directive = step(state, replace(lost, tank1_n=target - 0.01), t=660.0)
+    state, directive = step(state, lost._replace(tank1_n=target - 0.01), t=660.0)
     assert state.phase is Phase.SURFACE and directive.mode is ControlMode.OFF
-    state, _ = step(state, replace(lost, depth_m=0.4, tank1_n=target), t=2000.0)
+    state, _ = step(state, lost._replace(depth_m=0.4, tank1_n=target), t=2000.0)
     assert state.phase is Phase.DONE and state.reason == 'surfaced'
     # Losing the second pump as well: an emergency.
     state, directive = step(replace(HOLDING, lost=(False, True), degraded='x'),
-                            replace(lost, pump_ok=(False, False)))
+                            lost._replace(pump_ok=(False, False)))
     assert_emergency(state, directive, Failsafe.DRIVER_FAULT, 'pump 2 does not answer')
 
 
@@ -192,7 +192,7 @@ def test_a_tank_at_its_limit_while_more_is_demanded_fires_after_its_time():
                      'is not holdable')
     # Draining a full tank, or leaving the limit, restarts the clock.
     state, _ = step(HOLDING, full, t=100.0)
-    state, _ = step(state, replace(full, demand_rpm=(-200.0, 50.0)), t=105.0)
+    state, _ = step(state, full._replace(demand_rpm=(-200.0, 50.0)), t=105.0)
     assert math.isnan(state.limit_since_s)
     empty = obs(dw2=-48.6, demand_rpm=(0.0, -10.0))
     state, _ = step(HOLDING, empty, t=0.0)

@@ -2,7 +2,8 @@
 """``vbs bench``: the speed figures, measured in one run on this machine.
 
 - ``plant_step_us``: one RK4 step of the nonlinear plant;
-- ``offline_rtf``: the DE1 mission through the core alone, sim time over wall time;
+- ``offline_rtf``, ``offline_rtf_median``: the DE1 mission through the core alone, sim
+  time over wall time, the best and the median of five runs;
 - ``ros_rtf``, ``ros_step_us``: the same mission through the four nodes in one
   process, lockstep (wall time per control step);
 - ``ros_rtf_recording``, ``ros_step_us_recording``: the same with the recorder;
@@ -23,6 +24,9 @@ from vbs_ros.cli.common import add_config_arguments, config_from_args, print_jso
 
 #: Messages in series in one lockstep step (see the module docstring).
 HOPS_PER_STEP = 4
+
+#: Offline missions flown (0.5 s each): the best and the median are reported.
+OFFLINE_REPEATS = 5
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -58,15 +62,16 @@ def _ros_figures(config) -> dict[str, float]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vbs_ros.mission.offline import run_offline
+    from vbs_ros.mission.bench import offline_mission_benchmark
     from vbs_ros.plant.bench import plant_step_benchmark
     config = config_from_args(args)
     sys.stderr.write('bench: plant step\n')
     figures: dict[str, float] = {'plant_step_us': plant_step_benchmark(config)['plant_step_us']}
-    sys.stderr.write('bench: DE1 mission offline\n')
-    offline = run_offline(config)
-    figures['offline_rtf'] = offline.summary['real_time_factor']
-    figures['sim_time_s'] = offline.summary['sim_time_s']
+    sys.stderr.write(f'bench: DE1 mission offline, {OFFLINE_REPEATS} runs\n')
+    offline = offline_mission_benchmark(config, repeats=OFFLINE_REPEATS)
+    figures['offline_rtf'] = offline['offline_rtf']
+    figures['offline_rtf_median'] = offline['median_rtf']
+    figures['sim_time_s'] = offline['sim_time_s']
     if not args.no_ros:
         figures.update(_ros_figures(config))
     if args.json:

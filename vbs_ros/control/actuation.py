@@ -38,9 +38,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
 from typing import TYPE_CHECKING
 
+from vbs_ros.enums import IdentityEnum
 from vbs_ros.hydraulics.valves import ValvePosition
 
 if TYPE_CHECKING:
@@ -54,7 +54,7 @@ FLOOD_ENTER_FRACTION = 0.9
 _EPS_T = 1e-9
 
 
-class ActuationMode(Enum):
+class ActuationMode(IdentityEnum):
     """How one tank's demand is realised during a step."""
 
     OFF = 'off'

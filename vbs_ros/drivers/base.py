@@ -20,8 +20,7 @@ nonsense; the driver then calls :meth:`PumpBackend.stop` and reports the fault.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 from vbs_ros.hydraulics.circuit import TankCommand
 from vbs_ros.hydraulics.valves import ValvePosition
@@ -29,8 +28,7 @@ from vbs_ros.hydraulics.valves import ValvePosition
 __all__ = ['DriverConditions', 'PumpReading', 'PumpBackend']
 
 
-@dataclass(frozen=True)
-class DriverConditions:
+class DriverConditions(NamedTuple):
     """What the pump driver senses at the start of a step.
 
     Attributes

@@ -65,7 +65,6 @@ import tty
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -77,6 +76,7 @@ from vbs_ros.drivers.vesc import (
     VescValues,
     encode_frame,
 )
+from vbs_ros.enums import IdentityEnum
 from vbs_ros.errors import HardwareError
 from vbs_ros.hydraulics.pump import STOPPED_RPM, PumpModel
 from vbs_ros.hydraulics.tank import TankModel
@@ -95,7 +95,7 @@ _TACHO_PER_EREV = 6
 _INT32 = 2**32
 
 
-class Fault(Enum):
+class Fault(IdentityEnum):
     """What the emulator can do wrong (see the module docstring's table)."""
 
     CRC_ERROR = 'crc_error'

@@ -37,8 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 from vbs_ros.control.actuation import (
     ActuationMode,
@@ -59,15 +58,16 @@ if TYPE_CHECKING:
 __all__ = ['PumpReport', 'PumpDriver', 'DriverConditions', 'VALVE_FAULT_TIME_S']
 
 _PUMP = ValvePosition.PUMP
-_STOPPED = TankCommand()
+#: The command of a tank whose pump stands still, per valve position (made once, shared).
+_STILL = {position: TankCommand(0.0, position, 0.0) for position in ValvePosition}
+_STOPPED = _STILL[ValvePosition.CLOSED]
 _CLOCK_EPSILON_S = 1e-9
 
 #: A valve not in the position it was sent to for this long (s) has failed.
 VALVE_FAULT_TIME_S = 1.0
 
 
-@dataclass(frozen=True)
-class PumpReport:
+class PumpReport(NamedTuple):
     """What one tank's pump and valves did over one step (the PumpReport message, per tank).
 
     Attributes
@@ -239,8 +239,8 @@ class PumpDriver:
             rpm = 0.0
         if status.position is not ValvePosition.FLOOD:
             opening = 0.0
-        if rpm == 0.0 and opening == 0.0 and status.position is ValvePosition.CLOSED:
-            return _STOPPED, mode
+        if rpm == 0.0 and opening == 0.0:
+            return _STILL[status.position], mode
         return TankCommand(rpm, status.position, opening), mode
 
     def step(self, t: float, demands: Sequence[float],

@@ -28,7 +28,7 @@ from the step at which they begin:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from vbs_ros.drivers.base import DriverConditions, PumpReading
@@ -131,7 +131,7 @@ class SimPumpBackend:
     def _current(self, index: int) -> CircuitState:
         state = self._states[index]
         if state.t_s != self._clocks[index]:
-            state = replace(state, t_s=self._clocks[index])
+            state = state._replace(t_s=self._clocks[index])
             self._states[index] = state
         return state
 
@@ -172,8 +172,8 @@ class SimPumpBackend:
         if pump_stuck:
             if not self._pump_stopped[index]:
                 self._pump_stopped[index] = True
-                self._states[index] = replace(self._current(index), rpm=0.0)
-            command = replace(command, rpm=0.0)
+                self._states[index] = self._current(index)._replace(rpm=0.0)
+            command = command._replace(rpm=0.0)
         if self.faults.valve_stuck(number, t):
             command = TankCommand(command.rpm, self._current(index).valve.position,
                                   self._openings[index])

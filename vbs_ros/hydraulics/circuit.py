@@ -43,10 +43,10 @@ Public API (stable): ``TankCommand(rpm, valve, fcv_opening)``,
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from enum import Enum
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple
 
+from vbs_ros.enums import IdentityEnum
 from vbs_ros.errors import ModelError
 from vbs_ros.hydraulics.pump import STOPPED_RPM, PumpModel
 from vbs_ros.hydraulics.tank import TankModel
@@ -60,7 +60,7 @@ __all__ = ['TankCommand', 'TankConditions', 'TankReport', 'Interlock', 'CircuitS
            'CircuitParams', 'circuit_step', 'TankCircuit']
 
 
-class Interlock(Enum):
+class Interlock(IdentityEnum):
     """Why the circuit did not (fully) do what it was told; NONE when it did."""
 
     NONE = 'none'
@@ -76,8 +76,7 @@ class Interlock(Enum):
     NO_PRESSURE_DIFFERENCE = 'no_pressure_difference'  # flood asked with p_sea <= p_air
 
 
-@dataclass(frozen=True)
-class TankCommand:
+class TankCommand(NamedTuple):
     """What the actuation asks of one tank's circuit for one step.
 
     Attributes
@@ -96,8 +95,7 @@ class TankCommand:
     fcv_opening: float = 0.0
 
 
-@dataclass(frozen=True)
-class TankConditions:
+class TankConditions(NamedTuple):
     """What the circuit senses at the start of the step.
 
     Attributes
@@ -118,8 +116,7 @@ class TankConditions:
     water_density_kg_m3: float | None = None
 
 
-@dataclass(frozen=True)
-class TankReport:
+class TankReport(NamedTuple):
     """What one tank's circuit did over one step ``[t, t + dt]``.
 
     Attributes
@@ -166,8 +163,7 @@ class TankReport:
     interlock: Interlock = Interlock.NONE
 
 
-@dataclass(frozen=True)
-class CircuitState:
+class CircuitState(NamedTuple):
     """The circuit's own state between steps.
 
     Attributes
@@ -184,7 +180,7 @@ class CircuitState:
 
     t_s: float = 0.0
     rpm: float = 0.0
-    valve: ValveStatus = field(default_factory=ValveStatus)
+    valve: ValveStatus = ValveStatus()  # frozen: one shared default is safe
     energy_j: float = 0.0
 
 

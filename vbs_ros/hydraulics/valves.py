@@ -37,9 +37,9 @@ Public API (stable): ``ValvePosition`` (``CLOSED``, ``PUMP``, ``FLOOD``; propert
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
 from typing import TYPE_CHECKING
 
+from vbs_ros.enums import IdentityEnum
 from vbs_ros.errors import ModelError
 
 if TYPE_CHECKING:
@@ -48,7 +48,7 @@ if TYPE_CHECKING:
 __all__ = ['ValvePosition', 'ValveStatus', 'valve_transition', 'TRANSITIONS']
 
 
-class ValvePosition(Enum):
+class ValvePosition(IdentityEnum):
     """The circuit states of Fig. 7 (see the module docstring for the table)."""
 
     CLOSED = 'closed'

@@ -60,9 +60,9 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, replace
-from enum import Enum
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
+from vbs_ros.enums import IdentityEnum
 from vbs_ros.errors import MissionRefused
 
 if TYPE_CHECKING:
@@ -90,7 +90,7 @@ __all__ = [
 ]
 
 
-class Phase(Enum):
+class Phase(IdentityEnum):
     """Phases of a mission."""
 
     IDLE = 'IDLE'
@@ -110,7 +110,7 @@ ACTIVE_PHASES = frozenset({Phase.SINK, Phase.COAST, Phase.HOVER, Phase.SURFACE,
 GUARDED_PHASES = frozenset({Phase.SINK, Phase.COAST, Phase.HOVER, Phase.SURFACE})
 
 
-class Failsafe(Enum):
+class Failsafe(IdentityEnum):
     """The supervisor's failsafes (see the module docstring); NONE: none fired."""
 
     NONE = ''
@@ -122,7 +122,7 @@ class Failsafe(Enum):
     TANK_LIMIT = 'tank_limit'
 
 
-class ControlMode(Enum):
+class ControlMode(IdentityEnum):
     """What the controller must do (the ``mode`` of the MissionDirective message)."""
 
     OFF = 0          # pumps off, valves shut
@@ -155,8 +155,7 @@ class Directive:
     reason: str = ''
 
 
-@dataclass(frozen=True)
-class Observation:
+class Observation(NamedTuple):
     """What the mission sees at one step.
 
     Attributes
