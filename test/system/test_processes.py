@@ -82,3 +82,41 @@ def test_ctrl_c_on_a_recording_mission_leaves_a_closed_readable_bag(tmp_path):
     assert stderr.rstrip().endswith('vbs mission: interrupted')
     assert (bag / f'{bag.name}.mcap').read_bytes()[-8:] == b'\x89MCAP0\r\n'  # closed
     assert sum(recorded_counts(bag).values()) > 1000
+
+
+def test_a_recorder_killed_while_sim_time_stands_still_keeps_what_it_took(ros_context, tmp_path):
+    """The recorder hands its batches on by wall time: with no /clock, nothing waits in it."""
+    from std_msgs.msg import Float64
+
+    from vbs_ros.bag.reader import topic_counts
+    from vbs_ros.nodes.runner import make_executor, spin_until
+    from vbs_ros.nodes.topics import TOPICS, qos_for
+    bag = tmp_path / 'killed'
+    recorder = subprocess.Popen(
+        [str(ROOT / 'install' / 'vbs_ros' / 'lib' / 'vbs_ros' / 'recorder_node'), '--ros-args',
+         '-p', 'use_sim_time:=true', '-p', f'bag_path:={bag}'], stderr=subprocess.PIPE,
+        text=True)
+    node = rclpy.create_node('depth_source', context=ros_context)
+    executor = make_executor(ros_context)
+    executor.add_node(node)
+    depth = node.create_publisher(Float64, '/vbs/depth',
+                                  qos_for(next(t for t in TOPICS if t.name == '/vbs/depth')))
+    try:
+        assert spin_until(executor, lambda: depth.get_subscription_count() > 0, timeout_s=30.0)
+        for k in range(5):
+            depth.publish(Float64(data=float(k)))
+        executor.spin_once(timeout_sec=1.0)  # a few flush periods of the recorder, no /clock
+        time.sleep(1.0)
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait(timeout=10)
+        # The writer process sees the pipe close and closes the bag with all it got.
+        deadline = time.monotonic() + 20.0
+        while (not (bag / 'metadata.yaml').exists() or not (bag / f'{bag.name}.mcap')
+               .read_bytes().endswith(b'\x89MCAP0\r\n')) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert topic_counts(bag).get('/vbs/depth') == 5
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+        executor.shutdown()
+        node.destroy_node()

@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosbags.interfaces import Qos
 
@@ -69,7 +70,9 @@ class RecorderNode(Node):
                                     custom_data={CONFIG_KEY: config_to_yaml(config)})
         self._sim_time = self.get_parameter('use_sim_time').value
         self._clock_ns = 0
-        self.create_timer(0.2, self.bag.flush)
+        # On wall time: on sim time a lockstep run would flush every other step, one pipe
+        # write per 40 messages instead of one per batch.
+        self.create_timer(0.2, self.bag.flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._recorded = [
             self.create_subscription(message_class(t.msgtype), t.name, self._writer_for(t.name),
                                      qos_for(t), raw=True)
