@@ -23,7 +23,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from rosbags.interfaces import (
@@ -272,6 +272,13 @@ class BagWriterProcess:
         """Queue one CDR-serialised message of ``topic``."""
         self._batch.append((topic, timestamp_ns, data))
         self.counts[topic] += 1
+        if len(self._batch) >= self._batch_size:
+            self.flush()
+
+    def write_many(self, topic: str, timestamp_ns: int, data: Sequence[bytes]) -> None:
+        """Queue CDR-serialised messages of ``topic``, all with ``timestamp_ns``."""
+        self._batch.extend([(topic, timestamp_ns, d) for d in data])
+        self.counts[topic] += len(data)
         if len(self._batch) >= self._batch_size:
             self.flush()
 

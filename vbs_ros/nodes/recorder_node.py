@@ -70,9 +70,14 @@ class RecorderNode(Node):
                                     custom_data={CONFIG_KEY: config_to_yaml(config)})
         self._sim_time = self.get_parameter('use_sim_time').value
         self._clock_ns = 0
-        # On wall time: on sim time a lockstep run would flush every other step, one pipe
-        # write per 40 messages instead of one per batch.
-        self.create_timer(0.2, self.bag.flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # On sim time, what arrives between two /clock messages is stamped with the first:
+        # kept per topic by the lists' own append (no Python call per message) and handed on
+        # with its stamp when the next /clock comes, or at a flush.
+        self._pending: dict[str, list[bytes]] = {
+            t.name: [] for t in TOPICS if self._sim_time and t.name != '/clock'}
+        # Flushes on wall time: on sim time a lockstep run would flush every other step
+        # (one pipe write per 40 messages), and a paused sim would never flush.
+        self.create_timer(0.2, self._flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._recorded = [
             self.create_subscription(message_class(t.msgtype), t.name, self._writer_for(t.name),
                                      qos_for(t), raw=True)
@@ -89,15 +94,25 @@ class RecorderNode(Node):
             return record_wall
         if topic == '/clock':
             def record_clock(data: bytes) -> None:
+                self._hand_on_pending()
                 # CDR: 4-byte encapsulation header, int32 sec, uint32 nanosec (little endian)
                 sec, nanosec = _CLOCK.unpack_from(data, 4)
                 self._clock_ns = sec * 1_000_000_000 + nanosec
                 write(topic, self._clock_ns, data)
             return record_clock
+        return self._pending[topic].append
 
-        def record(data: bytes) -> None:
-            write(topic, self._clock_ns, data)  # sim time: the newest /clock, as ROS's clock
-        return record
+    def _hand_on_pending(self) -> None:
+        """Give the bag what arrived since the newest /clock, stamped with it."""
+        stamp = self._clock_ns
+        for topic, received in self._pending.items():
+            if received:
+                self.bag.write_many(topic, stamp, received)
+                received.clear()
+
+    def _flush(self) -> None:
+        self._hand_on_pending()
+        self.bag.flush()
 
     def matched(self) -> bool:
         """Whether every topic that has a publisher in the graph is connected to us."""
@@ -106,11 +121,13 @@ class RecorderNode(Node):
 
     @property
     def messages_recorded(self) -> dict[str, int]:
-        """Messages written to the bag so far, per topic."""
+        """Messages recorded so far, per topic."""
+        self._hand_on_pending()
         return dict(self.bag.counts)
 
     def destroy_node(self) -> None:
         """Close the bag (checking it holds every message recorded), then the node."""
+        self._hand_on_pending()
         self.bag.close()
         super().destroy_node()
 
@@ -118,11 +135,11 @@ class RecorderNode(Node):
 def _drain(executor, node: RecorderNode) -> None:
     """Take messages until none arrived for ``DRAIN_QUIET_S``, so nothing in flight is lost."""
     quiet_since = time.monotonic()
-    total = sum(node.bag.counts.values())
+    total = sum(node.messages_recorded.values())
     while time.monotonic() - quiet_since < DRAIN_QUIET_S:
         executor.spin_once(timeout_sec=0.02)
-        if sum(node.bag.counts.values()) != total:
-            total = sum(node.bag.counts.values())
+        if sum(node.messages_recorded.values()) != total:
+            total = sum(node.messages_recorded.values())
             quiet_since = time.monotonic()
 
 
