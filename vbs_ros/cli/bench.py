@@ -5,8 +5,9 @@
 - ``offline_rtf``, ``offline_rtf_median``: the DE1 mission through the core alone, sim
   time over wall time, the best and the median of five runs;
 - ``ros_rtf``, ``ros_step_us``: the same mission through the four nodes in one
-  process, lockstep (wall time per control step);
-- ``ros_rtf_recording``, ``ros_step_us_recording``: the same with the recorder;
+  process, lockstep (wall time per control step), the best of two runs;
+- ``ros_rtf_recording``, ``ros_step_us_recording``: the same with the recorder (the runs
+  with and without it alternate); ``recording_slowdown = 1 - ros_rtf_recording / ros_rtf``;
 - ``floor_hop_us``: one message hop between two bare rclpy nodes on the same
   executor, measured now; ``hops_per_step``: the message hops in series in one
   lockstep step (state -> supervisor -> directive -> controller -> demand -> driver
@@ -28,6 +29,9 @@ HOPS_PER_STEP = 4
 #: Offline missions flown (0.5 s each): the best and the median are reported.
 OFFLINE_REPEATS = 5
 
+#: Missions through the nodes, with and without recording (about 15 s each): the best counts.
+ROS_REPEATS = 2
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
@@ -45,13 +49,19 @@ def _ros_figures(config) -> dict[str, float]:
     from vbs_ros.harness.system import VbsSystem
     figures: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix='vbs_bench_') as tmp:
-        for suffix, bag in (('', None), ('_recording', Path(tmp) / 'bag')):
-            sys.stderr.write(f'bench: DE1 mission through the nodes{suffix.replace("_", " ")}\n')
-            with VbsSystem(config, bag=bag) as system:
-                run = system.fly()
-            steps = len(run.trajectory['t_s'])
-            figures[f'ros_rtf{suffix}'] = run.summary['real_time_factor']
-            figures[f'ros_step_us{suffix}'] = run.summary['wall_time_s'] / steps * 1e6
+        # Interleaved, so that a slow spell of the machine falls on both alike.
+        for repeat in range(ROS_REPEATS):
+            for suffix in ('', '_recording'):
+                bag = Path(tmp) / f'bag{repeat}' if suffix else None
+                sys.stderr.write(f'bench: DE1 mission through the nodes'
+                                 f'{suffix.replace("_", " ")} ({repeat + 1}/{ROS_REPEATS})\n')
+                with VbsSystem(config, bag=bag) as system:
+                    run = system.fly()
+                rtf = run.summary['real_time_factor']
+                if rtf > figures.get(f'ros_rtf{suffix}', 0.0):
+                    steps = len(run.trajectory['t_s'])
+                    figures[f'ros_rtf{suffix}'] = rtf
+                    figures[f'ros_step_us{suffix}'] = run.summary['wall_time_s'] / steps * 1e6
     sys.stderr.write('bench: bare rclpy ping-pong\n')
     figures['floor_hop_us'] = measure_hop_us()
     figures['hops_per_step'] = HOPS_PER_STEP
