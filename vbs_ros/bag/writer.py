@@ -275,10 +275,12 @@ class BagWriterProcess:
         if len(self._batch) >= self._batch_size:
             self.flush()
 
-    def write_many(self, topic: str, timestamp_ns: int, data: Sequence[bytes]) -> None:
-        """Queue CDR-serialised messages of ``topic``, all with ``timestamp_ns``."""
-        self._batch.extend([(topic, timestamp_ns, d) for d in data])
-        self.counts[topic] += len(data)
+    def write_batch(self, messages: Sequence[tuple[str, int, bytes]]) -> None:
+        """Queue CDR-serialised messages, each as ``(topic, timestamp_ns, data)``."""
+        self._batch.extend(messages)
+        counts = self.counts
+        for topic, _, _ in messages:
+            counts[topic] += 1
         if len(self._batch) >= self._batch_size:
             self.flush()
 

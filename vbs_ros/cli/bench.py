@@ -5,7 +5,7 @@
 - ``offline_rtf``, ``offline_rtf_median``: the DE1 mission through the core alone, sim
   time over wall time, the best and the median of five runs;
 - ``ros_rtf``, ``ros_step_us``: the same mission through the four nodes in one
-  process, lockstep (wall time per control step), the best of two runs;
+  process, lockstep (wall time per control step), the best of three runs;
 - ``ros_rtf_recording``, ``ros_step_us_recording``: the same with the recorder (the runs
   with and without it alternate); ``recording_slowdown = 1 - ros_rtf_recording / ros_rtf``;
 - ``floor_hop_us``: one message hop between two bare rclpy nodes on the same
@@ -29,8 +29,8 @@ HOPS_PER_STEP = 4
 #: Offline missions flown (0.5 s each): the best and the median are reported.
 OFFLINE_REPEATS = 5
 
-#: Missions through the nodes, with and without recording (about 15 s each): the best counts.
-ROS_REPEATS = 2
+#: Missions through the nodes, with and without recording (15 to 20 s each): the best counts.
+ROS_REPEATS = 3
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

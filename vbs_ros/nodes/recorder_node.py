@@ -105,10 +105,12 @@ class RecorderNode(Node):
     def _hand_on_pending(self) -> None:
         """Give the bag what arrived since the newest /clock, stamped with it."""
         stamp = self._clock_ns
-        for topic, received in self._pending.items():
-            if received:
-                self.bag.write_many(topic, stamp, received)
+        arrived = [(topic, stamp, data) for topic, received in self._pending.items()
+                   for data in received]
+        if arrived:
+            for received in self._pending.values():
                 received.clear()
+            self.bag.write_batch(arrived)
 
     def _flush(self) -> None:
         self._hand_on_pending()
