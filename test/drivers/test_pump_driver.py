@@ -3,8 +3,11 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pytest
+from helpers import fly_driver
 
 from vbs_ros.config import VbsConfig
 from vbs_ros.control.actuation import ActuationMode, ActuationSettings
@@ -21,15 +24,7 @@ CONFIG = VbsConfig()
 DT = CONFIG.sim.step_s
 
 
-def fly(driver, demands, depth=400.0, t0=0.0):
-    """Run the driver over a demand sequence, integrating the tank water as the plant does."""
-    dw = [0.0, 0.0]
-    reports = []
-    for k, demand in enumerate(demands):
-        r = driver.step(t0 + k * DT, demand, DriverConditions(depth, dw[0], dw[1]))
-        dw = [dw[0] + r[0].flow_n_per_s * DT, dw[1] + r[1].flow_n_per_s * DT]
-        reports.append(r)
-    return reports, dw
+fly = partial(fly_driver, depth=400.0)
 
 
 def test_backend_and_readings_follow_the_protocols():

@@ -3,7 +3,10 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import pytest
+from helpers import fly_driver
 
 from vbs_ros.config import VbsConfig
 from vbs_ros.drivers.base import DriverConditions
@@ -22,15 +25,7 @@ def driver_with(*faults):
     return PumpDriver.from_config(CONFIG, SimPumpBackend.from_config(CONFIG, faults=schedule))
 
 
-def fly(driver, demands, depth=100.0, dw=(0.0, 0.0), t0=0.0):
-    """Run the driver over a demand sequence, integrating the tank water as the plant does."""
-    dw = list(dw)
-    reports = []
-    for k, demand in enumerate(demands):
-        r = driver.step(t0 + k * DT, demand, DriverConditions(depth, dw[0], dw[1]))
-        dw = [dw[0] + r[0].flow_n_per_s * DT, dw[1] + r[1].flow_n_per_s * DT]
-        reports.append(r)
-    return reports, dw
+fly = partial(fly_driver, depth=100.0)
 
 
 def test_a_stuck_pump_stops_at_once_is_reported_and_the_other_goes_on():

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_control_limits, assert_pump_commands_feasible
 
 from vbs_ros.config import load_config
 from vbs_ros.errors import MissionRefused
@@ -30,14 +31,9 @@ def test_nominal_mission_meets_the_acceptance_figures(name):
     s = run.summary
     assert s['completed'] and s['controller'] == 'lqi'
     assert [p['phase'] for p in s['phases']] == ['SINK', 'COAST', 'HOVER', 'SURFACE', 'DONE']
-    assert s['overshoot_m'] <= 1.0
-    assert s['steady_state_error_m'] <= 0.1
-    assert s['max_abs_pitch_deg'] <= 20.0
-    assert s['time_to_target_s'] <= 2000.0
+    assert_control_limits(s)
     assert s['final_depth_m'] <= 0.5
-    commands = np.abs(np.concatenate([run.trajectory['command1_rpm'],
-                                      run.trajectory['command2_rpm']]))
-    assert np.all((commands == 0.0) | ((commands >= 700.0) & (commands <= 3000.0)))
+    assert_pump_commands_feasible(run.trajectory)
     assert s['pump_speeds_feasible']
 
 

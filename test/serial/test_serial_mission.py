@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import assert_control_limits
 
 from vbs_ros.config import VbsConfig
 from vbs_ros.harness.system import VbsSystem
@@ -43,10 +44,7 @@ def test_the_serial_mission_meets_the_control_figures(flown):
     s = run.summary
     assert s['completed'] and s['final_phase'] == 'DONE'
     assert [p['phase'] for p in s['phases']] == ['SINK', 'COAST', 'HOVER', 'SURFACE', 'DONE']
-    assert s['overshoot_m'] <= 1.0
-    assert s['steady_state_error_m'] <= 0.1
-    assert s['max_abs_pitch_deg'] <= 20.0
-    assert s['time_to_target_s'] <= 2000.0
+    assert_control_limits(s)
     assert s['final_depth_m'] <= 0.5
     assert s['pump_speeds_feasible']
     assert 'error' not in exchange['noted']  # no driver fault (a retry under load may be)

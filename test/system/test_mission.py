@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import assert_control_limits, assert_pump_commands_feasible
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
@@ -49,14 +50,9 @@ def test_phases_in_order_and_the_vehicle_surfaces(flown):
 def test_control_figures_through_the_nodes(flown):
     _, run, _ = flown
     s = run.summary
-    assert s['overshoot_m'] <= 1.0
-    assert s['steady_state_error_m'] <= 0.1
-    assert s['max_abs_pitch_deg'] <= 20.0
-    assert s['time_to_target_s'] <= 2000.0
+    assert_control_limits(s)
     assert s['pump_speeds_feasible']
-    speeds = np.abs(np.concatenate([run.trajectory['command1_rpm'],
-                                    run.trajectory['command2_rpm']]))
-    assert np.all((speeds == 0.0) | ((speeds >= 700.0) & (speeds <= 3000.0)))
+    assert_pump_commands_feasible(run.trajectory)
 
 
 def test_same_depth_trajectory_as_the_offline_core(flown):

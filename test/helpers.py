@@ -1,0 +1,40 @@
+# SPDX-License-Identifier: Apache-2.0
+"""Checks and drivers the test modules share (``test/`` is on the path through conftest)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from vbs_ros.drivers.base import DriverConditions
+
+
+def fly_driver(driver, demands: Sequence[tuple[float, float]], depth: float,
+               dw: tuple[float, float] = (0.0, 0.0), t0: float = 0.0):
+    """Run a pump driver over a demand sequence, integrating the tank water as the plant does.
+
+    Returns the reports of every step and the tank water (N) at the end.
+    """
+    dt = driver.step_s
+    water = list(dw)
+    reports = []
+    for k, demand in enumerate(demands):
+        r = driver.step(t0 + k * dt, demand, DriverConditions(depth, water[0], water[1]))
+        water = [water[0] + r[0].flow_n_per_s * dt, water[1] + r[1].flow_n_per_s * dt]
+        reports.append(r)
+    return reports, water
+
+
+def assert_control_limits(summary: Mapping[str, float]) -> None:
+    """The control figures issue 5 asks of a 400 m dive with a 600 s hover."""
+    assert summary['overshoot_m'] <= 1.0
+    assert summary['steady_state_error_m'] <= 0.1
+    assert summary['max_abs_pitch_deg'] <= 20.0
+    assert summary['time_to_target_s'] <= 2000.0
+
+
+def assert_pump_commands_feasible(trajectory: Mapping[str, np.ndarray]) -> None:
+    """Every speed sent to a pump is 0 or within 700 to 3000 rpm."""
+    commands = np.abs(np.concatenate([trajectory['command1_rpm'], trajectory['command2_rpm']]))
+    assert np.all((commands == 0.0) | ((commands >= 700.0) & (commands <= 3000.0)))
