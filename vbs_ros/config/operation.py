@@ -56,7 +56,8 @@ class ControllerParams:
         2.5, 'rad/s', 'trim: natural frequency of the disturbance observer\'s force channel',
         minimum=0.01, maximum=5.0)
     observer_moment_bandwidth_radps: float = param(
-        0.1, 'rad/s', 'trim: natural frequency of the observer\'s pitch-moment channel',
+        0.02, 'rad/s', 'trim: natural frequency of the observer\'s pitch-moment channel (a '
+        'tenth of the pitch mode\'s or less, so that the trim does not follow that mode)',
         minimum=0.001, maximum=5.0)
     trim_band_sigmas: float = param(
         2.0, '-', 'trim: on an estimated state (sensors.model realistic), the start bands of '
