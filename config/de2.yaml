@@ -18,6 +18,10 @@
       tank2_lever_arm_m: 0.857
     tanks:
       buoyancy_change_kg: 10.0
+    controller:
+      # A tenth of the pitch mode of this vehicle or less (DE2 0.19 rad/s, DE3 0.17 rad/s): the
+      # trim does not follow that lightly damped mode (docs/control.md, section 2b).
+      observer_moment_bandwidth_radps: 0.015
     mission:
       target_depth_m: 400.0
       hover_duration_s: 600.0

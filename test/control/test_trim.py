@@ -3,15 +3,21 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from vbs_ros.config import VbsConfig
+from vbs_ros.config.loader import load_config
 from vbs_ros.control.controller import DepthController
 from vbs_ros.control.directive import ControlMode, Directive
 from vbs_ros.control.trim_design import TrimDesign, trim_equilibrium
 from vbs_ros.errors import ConfigError
+from vbs_ros.plant.linear import linear_model
 from vbs_ros.plant.state import DW1, DW2
+
+ROOT = Path(__file__).resolve().parents[2]
 
 CONFIG = VbsConfig().replace(**{'controller.kind': 'trim'})
 HOLD = Directive(ControlMode.HOLD_DEPTH, target_depth_m=300.0)
@@ -67,6 +73,20 @@ def test_closed_loop_on_the_linear_model_settles_at_the_level_trim():
     assert abs(x[1]) < 2e-3
     assert abs(np.degrees(x[0])) < 0.5 and abs(x[3] - 300.0) < 0.1
     assert abs(x[DW1] + d[0]) <= band and abs(x[DW2] + d[1]) <= band
+
+
+@pytest.mark.parametrize('example', ['de1', 'de2', 'de3'])
+def test_moment_channel_is_a_decade_below_the_pitch_mode(example):
+    """The lightly damped pitch mode is not followed into the trim, off the model too.
+
+    Off the design model the observer reads the mode's unexplained pitch acceleration as a
+    moment; a channel near the mode moves the set points with it, and the deadband's pulses
+    keep the mode going (a pump start a minute, DE1 with z_G 25 % low and wM = 0.1 rad/s).
+    """
+    config = load_config(ROOT / 'config' / f'{example}.yaml')
+    poles = np.linalg.eigvals(linear_model(config).A)
+    pitch_mode_radps = max(abs(p) for p in poles if abs(p.imag) > 1e-9)
+    assert config.controller.observer_moment_bandwidth_radps <= 0.1 * pitch_mode_radps
 
 
 @pytest.mark.parametrize('sign', [-1.0, 1.0])

@@ -60,10 +60,10 @@ def test_goals_hold_within_one_and_a_half_off_the_design_model(rows, world, case
     assert row['completed'] and row['pump_speeds_feasible']
     assert row['max_error_m'] <= 1.5 * error
     assert row['recovery_s'] <= 1.5 * recovery
-    # Energy: within 1.5 times but for the +10 N step in the heavier-drag world (1.62 times
-    # measured: the hover there re-trims about once a minute, see docs/control.md).
-    assert row['energy_wh'] <= (1.7 if case == '+10 N' else 1.5) * energy
+    assert row['energy_wh'] <= 1.5 * energy
     assert abs(row['pitch_mean_deg']) <= 0.75 and row['depth_band_m'] <= 0.15
+    if case == '+10 N':
+        assert row['pump_starts_per_h'] <= 36.0 and row['valve_changes_per_h'] <= 180.0
 
 
 @pytest.mark.parametrize('world', [name for name, _ in OFF_MODEL_WORLDS])
@@ -71,10 +71,10 @@ def test_no_limit_cycle_off_the_design_model(rows, world):
     """A pitch oscillation with hundreds of pump starts an hour is the failure looked for."""
     for case, _, _ in STEP_CASES:
         row = _row(rows, world, case)
-        # Measured at most 60 starts and 252 valve changes an hour (a re-trim about once a
-        # minute in the heavier-drag world); a limit cycle would be hundreds.
-        assert row['pump_starts_per_h'] <= 90.0, case
-        assert row['valve_changes_per_h'] <= 360.0, case
+        # Measured at most 30 starts and 114 valve changes an hour; a limit cycle is hundreds
+        # (the moment channel at 0.1 rad/s, near the pitch mode, made 60 and 252).
+        assert row['pump_starts_per_h'] <= 48.0, case
+        assert row['valve_changes_per_h'] <= 240.0, case
         assert abs(row['pitch_mean_deg']) <= 0.5 and row['depth_band_m'] <= 0.1, case
 
 
