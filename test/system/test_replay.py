@@ -167,8 +167,9 @@ def test_analyze_and_replay_report_a_damaged_dive_and_change_nothing(short_dive,
     refused = vbs('analyze', bag)
     assert refused.returncode == 3, refused.stderr
     assert refused.stdout == ''
-    assert re.fullmatch(r'vbs analyze: damaged: .*: \d+ messages missing; \d+ lockstep steps '
-                        r'missing \(\d+\.\.\d+\); 1 damaged region \(unreadable records t '
+    # Where the noise falls decides whether one step or a run of them is lost.
+    assert re.fullmatch(r'vbs analyze: damaged: .*: \d+ messages missing; \d+ lockstep steps? '
+                        r'missing \(\d+(\.\.\d+)?\); 1 damaged region \(unreadable records t '
                         r'[\d.]+\.\.[\d.]+ s\); --allow-damaged analyses what is there; '
                         r'--repair DIR writes a repaired copy\n', refused.stderr)
     allowed = vbs('analyze', bag, '--allow-damaged', '--json')

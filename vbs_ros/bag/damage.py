@@ -162,7 +162,8 @@ class BagDamage:
         if self.undecodable:
             parts.append(f'{self.undecodable} messages cannot be decoded')
         if self.steps:
-            parts.append(f'{self.steps_missing} lockstep steps missing (' + ', '.join(
+            plural = 's' if self.steps_missing > 1 else ''
+            parts.append(f'{self.steps_missing} lockstep step{plural} missing (' + ', '.join(
                 f'{a}' if a == b else f'{a}..{b}' for a, b in self.steps[:3])
                 + (', ...' if len(self.steps) > 3 else '') + ')')
         shown = [r for r in self.regions if r.kind != DamageKind.UNFINISHED]
