@@ -84,13 +84,15 @@ def test_the_estimate_tracks_w_and_converges_on_a_step_disturbance():
 
 def test_the_discrete_model_is_the_exponential_of_the_continuous_one():
     model = design_model(IDEAL)
-    density = np.array([0.0, 1e-3, 2e-3, 0.0, 0.0, 0.0, 0.1, 0.05])
+    density = np.array([0.0, 1e-3, 2e-3, 0.0, 0.0, 0.0, 0.1, 0.05, 1e-4])
     phi, gamma, qd = discretise(model, (0.7, 0.6), 0.1, density)
     assert np.allclose(phi[:6, :6], expm(np.asarray(model.A) * 0.1), atol=1e-12)
     assert np.allclose(gamma[4:6], np.eye(2) * 0.1)
     # A random walk alone over one step: variance density^2 dt.
     assert qd[6, 6] == pytest.approx(0.1 ** 2 * 0.1, rel=1e-9)
     assert qd[7, 7] == pytest.approx(0.05 ** 2 * 0.1, rel=1e-9)
+    assert qd[8, 8] == pytest.approx(1e-4 ** 2 * 0.1, rel=1e-9)
+    assert np.array_equal(phi[8], np.eye(9)[8])  # the bias moves nothing, nothing moves it
     assert np.allclose(qd, qd.T) and np.all(np.linalg.eigvalsh(qd) >= -1e-15)
 
 
@@ -109,7 +111,7 @@ def test_a_dropout_predicts_without_measurements():
 def test_the_step_detector_fires_on_a_force_step_and_not_on_noise():
     sensors = SensorSuite.from_config(REALISTIC)
     kf = KalmanEstimator(REALISTIC, sensors)
-    truth = np.zeros(8)
+    truth = np.zeros(9)
     truth[3] = 300.0
     for k in range(6000):  # 600 s of hover on noise alone, then a +10 N step
         if k == 6000 - 600:

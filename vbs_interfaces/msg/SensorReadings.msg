@@ -7,6 +7,8 @@ float64 depth_m             # pressure sensor, converted with the assumed densit
 float64 pitch_rad           # AHRS pitch, rad, nose up
 float64 pitch_rate_radps    # gyro pitch rate, rad/s
 float64[2] tank_n           # level sensors, fore and aft, N relative to half-full
+float64 heave_accel_mps2    # AHRS accelerometer, heave-axis specific force, m/s^2, body z down
+                            # (about -g at rest; sampled with the pitch)
 bool new_depth              # which sensors sampled at this step
 bool new_ahrs
 bool new_level

@@ -11,13 +11,16 @@ float64 dw1_n               # fore tank water relative to half-full, N, positive
 float64 dw2_n               # aft tank water relative to half-full, N, positive heavier
 float64 force_n             # disturbance force, N, positive down
 float64 moment_n_m          # disturbance pitch moment, N m, positive nose up
-float64[8] sd               # standard deviation of each of the above, in their order and units
-                            # (theta, w, q, z, dw1, dw2, force, moment): the covariance's diagonal
+float64 accel_bias_mps2     # the accelerometer's heave bias, m/s^2
+float64[9] sd               # standard deviation of each of the above, in their order and units
+                            # (theta, w, q, z, dw1, dw2, force, moment, accel_bias): the
+                            # covariance's diagonal
 float64[2] disturbance_n    # the disturbance as the water in the fore and aft tank that makes it, N
 float64[2] disturbance_sd_n # their standard deviations, N
 float64 depth_meas_m        # the readings it took (held between samples): pressure depth, m, down
 float64 pitch_meas_rad      # AHRS pitch, rad, nose up
 float64 pitch_rate_meas_radps  # gyro pitch rate, rad/s
 float64[2] tank_meas_n      # level sensors, fore and aft, N relative to half-full
+float64 heave_accel_meas_mps2  # accelerometer, heave specific force, m/s^2, body z down
 bool sensor_valid           # false while the state sensors are out: the estimate runs on the model
 bool weight_dropped         # the emergency drop weight has been released (its switch says so)

@@ -245,10 +245,11 @@ class SensorParams:
     """What the vehicle measures of its state, and the filter that estimates it (docs/sensors.md).
 
     ``ideal`` hands the controller and the supervisor the true state; ``realistic`` makes the
-    measurements of a pressure sensor (depth), an AHRS (pitch and pitch rate) and a level
-    sensor per tank from the true state, with the noise, bias, quantisation and sample rate
-    below, and a Kalman filter estimates the state and the disturbance from them. The heave
-    velocity w is not measured. Figures: docs/sensors.md, with their sources.
+    measurements of a pressure sensor (depth), an AHRS (pitch, pitch rate and heave specific
+    force) and a level sensor per tank from the true state, with the noise, bias,
+    quantisation and sample rate below, and a Kalman filter estimates the state and the
+    disturbance from them. The heave velocity w is not measured. Figures: docs/sensors.md,
+    with their sources.
     """
 
     model: str = param('ideal', '-', 'ideal: the controller and the supervisor get the true '
@@ -282,6 +283,18 @@ class SensorParams:
     gyro_quantum_radps: float = param(1e-5, 'rad/s', 'AHRS: pitch-rate resolution; 0: none',
                                       minimum=0.0, maximum=1.0)
     ahrs_rate_hz: float = param(10.0, 'Hz', 'AHRS: sample rate', minimum=1e-3, maximum=1e4)
+    accel_noise_mps2: float = param(
+        3.7e-3, 'm/s^2', 'AHRS accelerometer, heave axis: noise standard deviation of a '
+        'sample (Xsens MTi-1: 120 micro-g/sqrt(Hz) over the AHRS rate, 10 Hz)', minimum=0.0,
+        maximum=10.0)
+    accel_bias_mps2: float = param(
+        0.01, 'm/s^2', 'AHRS accelerometer, heave axis: offset at the start of the run (about '
+        '1 mg); also the filter\'s initial uncertainty of it', minimum=-10.0, maximum=10.0)
+    accel_bias_walk: float = param(
+        2.9e-5, 'm/s^(3/2)', 'AHRS accelerometer, heave axis: random walk of the bias (the '
+        'MTi-1\'s in-run instability, 0.03 mg, reached in 100 s)', minimum=0.0, maximum=1.0)
+    accel_quantum_mps2: float = param(1e-5, 'm/s^2', 'AHRS accelerometer: resolution; 0: none',
+                                      minimum=0.0, maximum=1.0)
     level_noise_n: float = param(0.2, 'N', 'Tank level sensor: noise standard deviation, in '
                                  'weight of water', minimum=0.0, maximum=1e4)
     level_bias_n: float = param(0.3, 'N', 'Tank level sensor: offset, in weight of water',
@@ -301,6 +314,9 @@ class SensorParams:
     jump_threshold: float = param(
         10.0, '-', 'Kalman filter: alarm level of the CUSUM of the normalised depth innovations '
         'that detects a step of the disturbance force', minimum=0.5, maximum=1e6)
+    accel_jump_threshold: float = param(
+        10.0, '-', 'Kalman filter: alarm level of the CUSUM of the normalised accelerometer '
+        'innovations that detects a step of the disturbance force', minimum=0.5, maximum=1e6)
     jump_force_n: float = param(20.0, 'N', 'Kalman filter: standard deviation added to the '
                                 'force estimate on a detected step (0: none)', minimum=0.0,
                                 maximum=1e4)

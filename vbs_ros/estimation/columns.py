@@ -16,9 +16,10 @@ from vbs_ros.estimation.kalman import STATES
 
 __all__ = ['MEASUREMENT_COLUMNS', 'ESTIMATION_COLUMNS', 'estimation_columns']
 
-#: The readings: pressure depth (m), AHRS pitch (rad) and rate (rad/s), tank levels (N).
+#: The readings: pressure depth (m), AHRS pitch (rad) and rate (rad/s), tank levels (N), the
+#: accelerometer's heave specific force (m/s^2).
 MEASUREMENT_COLUMNS = ('depth_meas_m', 'pitch_meas_rad', 'pitch_rate_meas_radps',
-                       'tank1_meas_n', 'tank2_meas_n')
+                       'tank1_meas_n', 'tank2_meas_n', 'heave_accel_meas_mps2')
 #: Every column, in the order of a row.
 ESTIMATION_COLUMNS = ('t_s', *MEASUREMENT_COLUMNS, *(f'{n}_est' for n in STATES),
                       *(f'{n}_sd' for n in STATES))

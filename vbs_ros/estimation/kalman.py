@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
 r"""The state estimator: a linear discrete Kalman filter over the vertical-plane model.
 
-The state is the vehicle's with a disturbance force and pitch moment,
-:math:`s = (\theta, w, q, z, dw_1, dw_2, F, M)` (rad, m/s, rad/s, m, N, N, N, N m); the
+The state is the vehicle's with a disturbance force and pitch moment and the accelerometer's
+bias, :math:`s = (\theta, w, q, z, dw_1, dw_2, F, M, b)` (rad, m/s, rad/s, m, N, N, N, N m,
+m/s^2); the
 model is the one the controller is designed on (:func:`vbs_ros.control.controller.design_model`:
 Eq. 25 linearised, or Eq. 33), with the pump flows as known inputs and the disturbance as
 random walks:
@@ -10,7 +11,7 @@ random walks:
 .. math::
 
     \dot x = A x + G (F, M)^T + [0; 0; 0; 0; f_1; f_2] + w_x, \qquad
-    \dot F = w_F, \quad \dot M = w_M,
+    \dot F = w_F, \quad \dot M = w_M, \quad \dot b = w_b,
 
 :math:`G = E T^{-1}` the heave and pitch acceleration of a force and a moment
 (:math:`E` the tank columns of :math:`A`, :math:`T` from the lever arms,
@@ -18,14 +19,16 @@ random walks:
 what the linear model misses (the quadratic cross-flow drag, a density other than the trim
 density). White noise drives w and q (``sensors.heave_process_noise``,
 ``sensors.pitch_process_noise``) and the random walks (``sensors.force_walk``,
-``sensors.moment_walk``); the model is discretised over the control step exactly (matrix
-exponential, the flows held over the step, Van Loan's method for the process noise).
+``sensors.moment_walk``, the bias's ``sensors.accel_bias_walk``); the model is discretised
+over the control step exactly (matrix exponential, the flows held over the step, Van Loan's
+method for the process noise).
 
 A step of the disturbance (a weight taken on, water of another density) is far faster than
-a random walk slow enough to leave the hover quiet, so the filter watches its depth
-innovations for one: a two-sided CUSUM of the normalised innovations :math:`r = \nu /
-\sqrt{S}` (:math:`g^\pm = \max(0, g^\pm \pm r - 1/2)`, a shift of one standard deviation
-sought) raises an alarm at ``sensors.jump_threshold``. The sum that raised it was last zero
+a random walk slow enough to leave the hover quiet, so the filter watches its depth and its
+accelerometer innovations for one: a two-sided CUSUM of each one's normalised innovations
+:math:`r = \nu / \sqrt{S}` (:math:`g^\pm = \max(0, g^\pm \pm r - 1/2)`, a shift of one
+standard deviation sought) raises an alarm at ``sensors.jump_threshold`` (depth) or
+``sensors.accel_jump_threshold`` (accelerometer). The sum that raised it was last zero
 n steps before: the estimate of when the force changed. A step :math:`\delta F` then would
 have moved the state by :math:`v \delta F`, :math:`v = \Phi^n e_F` (the force, and the heave
 speed and depth it has made since), so the covariance takes :math:`J^2 v v^T`, ``J`` =
@@ -33,9 +36,14 @@ speed and depth it has made since), so the covariance takes :math:`J^2 v v^T`, `
 w and z together, along what such a step does.
 
 The measurements are those of :class:`~vbs_ros.estimation.sensors.SensorSuite`: depth,
-pitch, pitch rate and the two tank levels, each used when its sensor gives a new sample, with
-the variance of its noise and resolution. w is not measured: it is estimated from the
-depth, the model and the flows.
+pitch, pitch rate, the heave specific force and the two tank levels, each used when its
+sensor gives a new sample, with the variance of its noise and resolution. The specific force
+with gravity's projection added back, :math:`f + g \cos\hat\theta`, is the mean heave
+acceleration over the sample interval :math:`T` plus the bias; over the model it is linear in
+the state, :math:`(w_k - w_{k-P})/T + b = e_w^T (I - \Phi^{-P}) s_k / T + b` (P steps a
+sample; the flows' part of that increment, :math:`10^{-5}` m/s^2 and less, is left out). A
+force step shows in it at the next sample, not once it has moved the depth. w is not
+measured: it is estimated from the depth, the acceleration, the model and the flows.
 """
 
 from __future__ import annotations
@@ -58,8 +66,8 @@ if TYPE_CHECKING:
 __all__ = ['STATES', 'Estimate', 'KalmanEstimator', 'discretise']
 
 #: The filter's states, in order.
-STATES = ('theta', 'w', 'q', 'z', 'dw1', 'dw2', 'force', 'moment')
-_F, _M = 6, 7
+STATES = ('theta', 'w', 'q', 'z', 'dw1', 'dw2', 'force', 'moment', 'accel_bias')
+_F, _M, _B = 6, 7, 8
 _N = len(STATES)
 
 
@@ -72,6 +80,8 @@ class Estimate(NamedTuple):
         ``(theta, w, q, z, dw1, dw2)`` (rad, m/s, rad/s, m, N, N).
     force_n, moment_n_m : float
         The disturbance force (N, positive down) and pitch moment (N m, positive nose up).
+    accel_bias_mps2 : float
+        The accelerometer's heave bias (m/s^2).
     disturbance_n : (float, float)
         The same as the water in the fore and aft tank that would make them (N), the
         :math:`\hat d` of the trim kind (:mod:`vbs_ros.control.trim`).
@@ -84,6 +94,7 @@ class Estimate(NamedTuple):
     x: tuple[float, ...]
     force_n: float
     moment_n_m: float
+    accel_bias_mps2: float
     disturbance_n: tuple[float, float]
     sd: tuple[float, ...]
     disturbance_sd_n: tuple[float, float]
@@ -108,18 +119,18 @@ def discretise(model: LinearModel, lever_arms_m: tuple[float, float], step_s: fl
         :math:`L_1`, :math:`L_2` (m).
     step_s : float
         The step (s).
-    noise_density : ndarray, shape (8,)
+    noise_density : ndarray, shape (9,)
         Standard deviation of the white noise driving each state, per square root of a
         second.
 
     Returns
     -------
-    Phi, Gamma, Qd : ndarray, shape (8, 8), (8, 2), (8, 8)
+    Phi, Gamma, Qd : ndarray, shape (9, 9), (9, 2), (9, 9)
     """
     a = np.zeros((_N, _N))
     a[:6, :6] = model.A
     e = np.asarray(model.A, dtype=float)[[W, Q]][:, [DW1, DW2]]
-    a[[W, Q], _F:] = e @ np.linalg.inv(force_moment_matrix(lever_arms_m))
+    a[[W, Q], _F:_B] = e @ np.linalg.inv(force_moment_matrix(lever_arms_m))
     b = np.zeros((_N, 2))
     b[DW1, 0] = b[DW2, 1] = 1.0
     joint = np.zeros((_N + 2, _N + 2))
@@ -145,9 +156,10 @@ class KalmanEstimator:
     Parameters
     ----------
     config : VbsConfig
-        The design model and the lever arms, ``sim.step_s``, the ``sensors.*`` process noise.
+        The design model and the lever arms, ``sim.step_s``, the ``sensors.*`` process noise,
+        ``environment.gravity_mps2`` (what the accelerometer's reading is corrected by).
     sensors : SensorSuite
-        The sensors it reads: the variance of each measurement.
+        The sensors it reads: the variance of each measurement, the accelerometer's interval.
     """
 
     def __init__(self, config: VbsConfig, sensors: SensorSuite) -> None:
@@ -158,15 +170,24 @@ class KalmanEstimator:
         density[Q] = params.pitch_process_noise
         density[_F] = params.force_walk
         density[_M] = params.moment_walk
+        density[_B] = params.accel_bias_walk
         arms = (vehicle.tank1_lever_arm_m, vehicle.tank2_lever_arm_m)
         self.phi, self.gamma, self.qd = discretise(design_model(config), arms,
                                                    config.sim.step_s, density)
         self._t_inv = np.linalg.inv(force_moment_matrix(arms))
         self.variances = (sensors.depth_variance_m2, sensors.pitch.variance,
-                          sensors.gyro.variance, sensors.level.variance)
-        self.jump_threshold = params.jump_threshold
+                          sensors.gyro.variance, sensors.level.variance, sensors.accel.variance)
+        self._rows = np.eye(_N)
+        # The mean acceleration over the accelerometer's interval, and its bias.
+        period = sensors.periods[1]
+        back = np.linalg.matrix_power(np.linalg.inv(self.phi), period)
+        self.accel_row = (self._rows[W] - back[W]) / sensors.accel_interval_s
+        self.accel_row[_B] = 1.0
+        self.gravity_mps2 = config.environment.gravity_mps2
+        self.jump_thresholds = (params.jump_threshold, params.accel_jump_threshold)
         self.jump_variance = params.jump_force_n ** 2
-        self._initial_sd = np.array([0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 10.0, 5.0])
+        self._initial_sd = np.array([0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 10.0, 5.0,
+                                     abs(params.accel_bias_mps2)])
         self.reset()
 
     def reset(self) -> None:
@@ -174,8 +195,8 @@ class KalmanEstimator:
         self.s = np.zeros(_N)
         self.P = np.zeros((_N, _N))
         self._started = False
-        self._cusum = [0.0, 0.0]
-        self._since = [0, 0]
+        self._cusum = [[0.0, 0.0], [0.0, 0.0]]
+        self._since = [[0, 0], [0, 0]]
         self._k = 0
         self.jumps = 0
 
@@ -185,10 +206,10 @@ class KalmanEstimator:
         s = self.s
         sd = np.sqrt(np.maximum(np.diag(self.P), 0.0))
         t_inv = self._t_inv
-        d = t_inv @ s[_F:]
-        d_sd = np.sqrt(np.maximum(np.diag(t_inv @ self.P[_F:, _F:] @ t_inv.T), 0.0))
+        d = t_inv @ s[_F:_B]
+        d_sd = np.sqrt(np.maximum(np.diag(t_inv @ self.P[_F:_B, _F:_B] @ t_inv.T), 0.0))
         return Estimate(tuple(float(v) for v in s[:6]), float(s[_F]), float(s[_M]),
-                        (float(d[0]), float(d[1])), tuple(float(v) for v in sd),
+                        float(s[_B]), (float(d[0]), float(d[1])), tuple(float(v) for v in sd),
                         (float(d_sd[0]), float(d_sd[1])))
 
     def step(self, flows_n_per_s: tuple[float, float], m: Measurement,
@@ -208,8 +229,8 @@ class KalmanEstimator:
             if not valid:
                 return self.estimate
             self.s[:] = (m.pitch_rad, 0.0, m.pitch_rate_radps, m.depth_m, m.tank1_n,
-                         m.tank2_n, 0.0, 0.0)
-            var_z, var_theta, var_q, var_level = self.variances
+                         m.tank2_n, 0.0, 0.0, 0.0)
+            var_z, var_theta, var_q, var_level, _ = self.variances
             sd = self._initial_sd.copy()
             sd[[THETA, Q, Z, DW1, DW2]] = np.sqrt(
                 (var_theta, var_q, var_z, var_level, var_level))
@@ -220,48 +241,53 @@ class KalmanEstimator:
         self.s = self.phi @ self.s + self.gamma @ np.asarray(flows_n_per_s, dtype=float)
         self.P = self.phi @ self.P @ self.phi.T + self.qd
         if valid:
-            var_z, var_theta, var_q, var_level = self.variances
+            var_z, var_theta, var_q, var_level, var_accel = self.variances
+            rows = self._rows
             if m.new_depth:
-                self._watch(self._correct(Z, m.depth_m, var_z))
+                self._watch(0, self._correct(rows[Z], m.depth_m, var_z))
             if m.new_ahrs:
-                self._correct(THETA, m.pitch_rad, var_theta)
-                self._correct(Q, m.pitch_rate_radps, var_q)
+                self._correct(rows[THETA], m.pitch_rad, var_theta)
+                self._correct(rows[Q], m.pitch_rate_radps, var_q)
+                # Gravity's projection added back, at the pitch just estimated.
+                accel = m.heave_accel_mps2 + self.gravity_mps2 * float(np.cos(self.s[THETA]))
+                self._watch(1, self._correct(self.accel_row, accel, var_accel))
             if m.new_level:
-                self._correct(DW1, m.tank1_n, var_level)
-                self._correct(DW2, m.tank2_n, var_level)
+                self._correct(rows[DW1], m.tank1_n, var_level)
+                self._correct(rows[DW2], m.tank2_n, var_level)
         return self.estimate
 
-    def _correct(self, i: int, y: float, variance: float) -> float:
-        """The update with one measurement of state ``i``; its normalised innovation."""
+    def _correct(self, h: NDArray[np.float64], y: float, variance: float) -> float:
+        """The update with one measurement ``y = h s + noise``; its normalised innovation."""
         P = self.P
-        column = P[:, i].copy()
-        total = column[i] + variance
+        column = P @ h
+        total = float(h @ column) + variance
         if not total > 0.0:  # a state known exactly, read by an exact sensor: nothing to learn
             return 0.0
         gain = column / total
-        innovation = y - self.s[i]
+        innovation = y - float(h @ self.s)
         self.s += gain * innovation
         P -= np.outer(gain, column)
         self.P = 0.5 * (P + P.T)
         return float(innovation / np.sqrt(total))
 
-    def _watch(self, r: float) -> None:
-        """The CUSUM of the depth innovations: on an alarm, let a force step be learnt."""
-        sums = (self._cusum[0] + r - 0.5, self._cusum[1] - r - 0.5)
+    def _watch(self, channel: int, r: float) -> None:
+        """The CUSUM of a channel's innovations (0 depth, 1 accelerometer); on an alarm, a step."""
+        cusum, since = self._cusum[channel], self._since[channel]
+        sums = (cusum[0] + r - 0.5, cusum[1] - r - 0.5)
         for side, value in enumerate(sums):
             if value <= 0.0:
-                self._cusum[side] = 0.0
-                self._since[side] = self._k
+                cusum[side] = 0.0
+                since[side] = self._k
             else:
-                self._cusum[side] = value
-        side = 0 if self._cusum[0] >= self._cusum[1] else 1
-        if self._cusum[side] < self.jump_threshold:
+                cusum[side] = value
+        side = 0 if cusum[0] >= cusum[1] else 1
+        if cusum[side] < self.jump_thresholds[channel]:
             return
         v = np.zeros(_N)
         v[_F] = 1.0
-        for _ in range(self._k - self._since[side]):
+        for _ in range(self._k - since[side]):
             v = self.phi @ v
         self.P += self.jump_variance * np.outer(v, v)
         self.jumps += 1
-        self._cusum = [0.0, 0.0]
-        self._since = [self._k, self._k]
+        self._cusum = [[0.0, 0.0], [0.0, 0.0]]
+        self._since = [[self._k, self._k], [self._k, self._k]]

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-r"""The sensors of the vehicle: depth from pressure, pitch and pitch rate from an AHRS, tank level.
+r"""The sensors of the vehicle: depth from pressure, an AHRS, the tank levels.
 
 Each sensor samples the true state at its own rate (``sensors.*_rate_hz``, at most once per
 control step; between samples its last sample is held), adds its bias and a Gaussian noise
@@ -12,7 +12,12 @@ resolution:
   and noise; it is converted back as a depth sensor does, with the configured atmosphere and
   an assumed density, :math:`z_m = (p - p_a) / (\rho_a g)`: a density error is a depth scale
   error;
-- AHRS: pitch with its offset and noise, and pitch rate with the gyro's bias and noise;
+- AHRS: pitch with its offset and noise, and pitch rate with the gyro's bias and noise; its
+  accelerometer's heave axis gives the specific force, the mean over the sample interval of
+  :math:`\dot w - g \cos\theta` (the velocity increment over the interval, as an AHRS outputs
+  it, less gravity's projection), with a bias that walks (its in-run instability) and noise
+  from a stream of its own (the same generator, jumped: the other channels' draws are those
+  they were without it);
 - tank water: a level sensor per tank (weight of water relative to half-full), which also
   sees the water that floods in through the metering valve, which pump-stroke counting would
   miss.
@@ -23,6 +28,7 @@ docs/sensors.md.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
@@ -49,6 +55,9 @@ class Measurement(NamedTuple):
         The AHRS's pitch (rad, nose up) and pitch rate (rad/s).
     tank1_n, tank2_n : float
         Water in the fore and aft tank from the level sensors (N, relative to half-full).
+    heave_accel_mps2 : float
+        The AHRS accelerometer's heave-axis specific force (m/s^2, body z down: about -g at
+        rest), sampled with the pitch.
     new_depth, new_ahrs, new_level : bool
         Whether the pressure sensor, the AHRS, the level sensors sampled at this step.
     """
@@ -58,6 +67,7 @@ class Measurement(NamedTuple):
     pitch_rate_radps: float
     tank1_n: float
     tank2_n: float
+    heave_accel_mps2: float
     new_depth: bool
     new_ahrs: bool
     new_level: bool
@@ -121,11 +131,16 @@ class SensorSuite:
                                   params.gyro_quantum_radps)
         self.level = SensorChannel(params.level_noise_n, params.level_bias_n,
                                    params.level_quantum_n)
+        self.accel = SensorChannel(params.accel_noise_mps2, params.accel_bias_mps2,
+                                   params.accel_quantum_mps2)
         self.periods = (_period_steps(params.pressure_rate_hz, step),
                         _period_steps(params.ahrs_rate_hz, step),
                         _period_steps(params.level_rate_hz, step))
         self._p_atm = env.atmospheric_pressure_pa
         self._rho_g = params.assumed_density_kg_m3 * env.gravity_mps2
+        self.accel_interval_s = self.periods[1] * step
+        # The bias's walk over one sample interval (m/s^2).
+        self._bias_step = params.accel_bias_walk * math.sqrt(self.accel_interval_s)
         self.seed = params.seed
         self.reset()
 
@@ -142,7 +157,10 @@ class SensorSuite:
     def reset(self) -> None:
         """Start the noise again from the seed (a new run)."""
         self._rng = np.random.default_rng(self.seed)
+        self._accel_rng = np.random.Generator(np.random.PCG64(self.seed).jumped())
         self._depth = self._pitch = self._rate = self._tank1 = self._tank2 = 0.0
+        self._accel = self._accel_drift = 0.0
+        self._w_sampled: float | None = None
 
     def measure(self, k: int, x: Sequence[float]) -> Measurement:
         """The readings at step ``k`` of the true state ``x = (theta, w, q, z, dw1, dw2)``."""
@@ -157,9 +175,24 @@ class SensorSuite:
             theta, rate = rng.standard_normal(2)
             self._pitch = self.pitch.read(x[0], float(theta))
             self._rate = self.gyro.read(x[2], float(rate))
+            self._accel = self._specific_force(x[0], x[1])
         if new_level:
             n1, n2 = rng.standard_normal(2)
             self._tank1 = self.level.read(x[4], float(n1))
             self._tank2 = self.level.read(x[5], float(n2))
         return Measurement(self._depth, self._pitch, self._rate, self._tank1, self._tank2,
-                           new_depth, new_ahrs, new_level)
+                           self._accel, new_depth, new_ahrs, new_level)
+
+    def _specific_force(self, theta: float, w: float) -> float:
+        """The accelerometer's heave reading: the mean of w' - g cos(theta) since its last sample.
+
+        The first sample has no interval before it: it reads the vehicle at rest.
+        """
+        previous = w if self._w_sampled is None else self._w_sampled
+        self._w_sampled = w
+        mean_accel = (w - previous) / self.accel_interval_s
+        noise, drift = self._accel_rng.standard_normal(2)
+        reading = self.accel.read(mean_accel - self.water.gravity_mps2 * math.cos(theta)
+                                  + self._accel_drift, float(noise))
+        self._accel_drift += self._bias_step * float(drift)
+        return reading

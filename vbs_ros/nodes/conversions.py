@@ -75,6 +75,9 @@ class MessageLimits:
         Largest power (W) and energy (J) a report may carry.
     density_kg_m3 : (float, float)
         Water density (kg/m^3): fresh water to the densest brine, with margin.
+    accel_mps2 : float
+        Largest specific force an accelerometer reading may carry (m/s^2): 16 g, the AHRS's
+        range.
     """
 
     depth_m: tuple[float, float]
@@ -87,6 +90,7 @@ class MessageLimits:
     power_w: float = 1e7
     energy_j: float = 1e13
     density_kg_m3: tuple[float, float] = (900.0, 1200.0)
+    accel_mps2: float = 157.0
 
     @classmethod
     def from_config(cls, config: VbsConfig) -> MessageLimits:
@@ -194,6 +198,8 @@ def readings_from_msg(msg: SensorReadings, limits: MessageLimits) -> ReadingsSam
                     _finite('pitch_rate_radps', msg.pitch_rate_radps, -limits.rate_radps,
                             limits.rate_radps),
                     *_pair('tank_n', msg.tank_n, *tank),
+                    _finite('heave_accel_mps2', msg.heave_accel_mps2, -limits.accel_mps2,
+                            limits.accel_mps2),
                     bool(msg.new_depth), bool(msg.new_ahrs), bool(msg.new_level))
     return ReadingsSample(int(msg.step), m, bool(msg.sensor_valid), bool(msg.weight_dropped),
                           msg.header.stamp)
@@ -209,6 +215,7 @@ def estimate_from_msg(msg: StateEstimate, limits: MessageLimits) -> tuple[StateS
     sd = tuple(_finite(f'sd[{i}]', msg.sd[i], 0.0, big) for i in range(len(STATES)))
     estimate = Estimate(x, _finite('force_n', msg.force_n, -big, big),
                         _finite('moment_n_m', msg.moment_n_m, -big, big),
+                        _finite('accel_bias_mps2', msg.accel_bias_mps2, -big, big),
                         _pair('disturbance_n', msg.disturbance_n, -big, big), sd,
                         _pair('disturbance_sd_n', msg.disturbance_sd_n, 0.0, big))
     sample = StateSample(int(msg.step), x, bool(msg.sensor_valid), bool(msg.weight_dropped),
@@ -277,6 +284,7 @@ def readings_msg(step: int, stamp: Time, m: Measurement, sensor_valid: bool,
     """The SensorReadings of step ``step`` (frame ``odom``; the core's depth-down values)."""
     msg = SensorReadings(step=step, depth_m=m.depth_m, pitch_rad=m.pitch_rad,
                          pitch_rate_radps=m.pitch_rate_radps, tank_n=[m.tank1_n, m.tank2_n],
+                         heave_accel_mps2=m.heave_accel_mps2,
                          new_depth=m.new_depth, new_ahrs=m.new_ahrs, new_level=m.new_level,
                          sensor_valid=sensor_valid, weight_dropped=weight_dropped)
     msg.header.stamp = stamp
@@ -290,11 +298,13 @@ def estimate_msg(step: int, stamp: Time, estimate: Estimate, measurement: Measur
     theta, w, q, z, dw1, dw2 = estimate.x
     msg = StateEstimate(step=step, theta_rad=theta, w_mps=w, q_radps=q, z_m=z, dw1_n=dw1,
                         dw2_n=dw2, force_n=estimate.force_n, moment_n_m=estimate.moment_n_m,
+                        accel_bias_mps2=estimate.accel_bias_mps2,
                         sd=list(estimate.sd), disturbance_n=list(estimate.disturbance_n),
                         disturbance_sd_n=list(estimate.disturbance_sd_n),
                         depth_meas_m=measurement.depth_m, pitch_meas_rad=measurement.pitch_rad,
                         pitch_rate_meas_radps=measurement.pitch_rate_radps,
                         tank_meas_n=[measurement.tank1_n, measurement.tank2_n],
+                        heave_accel_meas_mps2=measurement.heave_accel_mps2,
                         sensor_valid=sensor_valid, weight_dropped=weight_dropped)
     msg.header.stamp = stamp
     msg.header.frame_id = 'odom'

@@ -174,8 +174,8 @@ def run_offline(config: VbsConfig, *, target_depth_m: float | None = None,
         seen = sensing.estimate(k, x, valid, delivered)
         if sensing.last is not None and sensing.measurement is not None:
             est = sensing.last
-            estimates.append((t, *sensing.measurement[:5], *est.x, est.force_n,
-                              est.moment_n_m, *est.sd))
+            estimates.append((t, *sensing.measurement[:6], *est.x, est.force_n,
+                              est.moment_n_m, est.accel_bias_mps2, *est.sd))
         directive = logic.step(t, observe(seen, valid, feedback, sim.weight_dropped))
         if health is not None:
             health.supervise(k, seen, valid, sim.weight_dropped, flows, logic,
