@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -121,3 +123,36 @@ def test_the_step_detector_fires_on_a_force_step_and_not_on_noise():
         truth = kf.phi @ truth
     assert kf.jumps >= 1
     assert kf.estimate.force_n == pytest.approx(10.0, abs=1.0)
+
+
+def _seconds_to_see_a_step(config: VbsConfig) -> tuple[float, float]:
+    """After a +10 N step in a 300 m hover: when the detector fires, when the estimate is 5 N."""
+    sensors = SensorSuite.from_config(config)
+    kf = KalmanEstimator(config, sensors)
+    truth = np.zeros(9)
+    truth[3] = 300.0
+    step_at = 600  # 60 s of hover on noise alone first
+    seen = half = math.inf
+    for k in range(step_at + 100):
+        if k == step_at:
+            assert kf.jumps == 0
+            truth[6] = 10.0
+        kf.step((0.0, 0.0), sensors.measure(k, tuple(truth[:6])), True)
+        after_s = (k - step_at) * config.sim.step_s
+        if kf.jumps and seen == math.inf:
+            seen = after_s
+        if kf.estimate.force_n > 5.0 and half == math.inf:
+            half = after_s
+        truth = kf.phi @ truth
+    return seen, half
+
+
+def test_the_accelerometer_sees_a_force_step_sooner_than_the_depth_alone():
+    seen, half = _seconds_to_see_a_step(REALISTIC)
+    # An accelerometer a thousand times noisier tells the filter nothing: the depth alone.
+    depth_seen, depth_half = _seconds_to_see_a_step(
+        REALISTIC.replace(**{'sensors.accel_noise_mps2': 5.0}))
+    assert seen <= 1.0  # a few samples: the depth has moved 4 mm, less than its noise
+    assert depth_seen >= 1.5  # the depth alone: once it has moved several times its noise
+    assert depth_seen >= 2.0 * seen
+    assert half < depth_half

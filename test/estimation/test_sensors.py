@@ -79,3 +79,38 @@ def test_the_schema_refuses_an_unknown_model_and_a_negative_noise():
         VbsConfig().replace(**{'sensors.model': 'perfect'})
     with pytest.raises(ConfigError, match='sensors.pressure_noise_pa'):
         VbsConfig().replace(**{'sensors.pressure_noise_pa': -1.0})
+
+
+def test_the_accelerometer_reads_the_mean_acceleration_less_gravity_and_its_bias():
+    quiet = REALISTIC.replace(**{'sensors.accel_noise_mps2': 0.0, 'sensors.accel_bias_walk': 0.0,
+                                 'sensors.accel_quantum_mps2': 0.0})
+    suite = SensorSuite.from_config(quiet)
+    g = quiet.environment.gravity_mps2
+    bias = quiet.sensors.accel_bias_mps2
+    theta = X[0]
+    assert suite.measure(0, X).heave_accel_mps2 == pytest.approx(-g * math.cos(theta) + bias)
+    faster = (theta, X[1] + 0.003, *X[2:])  # w up by 3 mm/s over the 0.1 s interval
+    assert suite.measure(1, faster).heave_accel_mps2 == pytest.approx(
+        0.03 - g * math.cos(theta) + bias)
+
+
+def test_the_accelerometer_leaves_the_other_draws_as_they_were():
+    suite = SensorSuite.from_config(REALISTIC)  # pressure and AHRS each step, level each 10th
+    rng = np.random.default_rng(REALISTIC.sensors.seed)  # the draws without an accelerometer
+    for k in range(30):
+        m = suite.measure(k, X)
+        depth_draw = rng.standard_normal()
+        theta_draw, rate_draw = rng.standard_normal(2)
+        if k % 10 == 0:
+            level_draws = rng.standard_normal(2)
+        p = suite.pressure.read(suite.water.pressure_at(X[3]), float(depth_draw))
+        assert m.depth_m == (p - REALISTIC.environment.atmospheric_pressure_pa) / (
+            REALISTIC.sensors.assumed_density_kg_m3 * REALISTIC.environment.gravity_mps2)
+        assert m.pitch_rad == suite.pitch.read(X[0], float(theta_draw))
+        assert m.pitch_rate_radps == suite.gyro.read(X[2], float(rate_draw))
+        assert m.tank2_n == suite.level.read(X[5], float(level_draws[1]))
+    suite = SensorSuite.from_config(REALISTIC)
+    accel = [suite.measure(k, X).heave_accel_mps2 for k in range(200)]
+    g = REALISTIC.environment.gravity_mps2
+    spread = np.std(np.array(accel) + g * math.cos(X[0]))
+    assert spread == pytest.approx(REALISTIC.sensors.accel_noise_mps2, rel=0.2)
