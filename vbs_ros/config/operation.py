@@ -304,8 +304,9 @@ class SensorParams:
     level_rate_hz: float = param(1.0, 'Hz', 'Tank level sensor: sample rate', minimum=1e-3,
                                  maximum=1e4)
     heave_process_noise: float = param(
-        2e-4, 'm/s^(3/2)', 'Kalman filter: white acceleration noise on w (what the linear '
-        'model misses of the heave)', minimum=0.0, maximum=1e3)
+        5e-5, 'm/s^(3/2)', 'Kalman filter: white acceleration noise on w (what the linear '
+        'model misses of the heave; small, as the accelerometer reads the heave acceleration '
+        'and the step detectors catch a step)', minimum=0.0, maximum=1e3)
     pitch_process_noise: float = param(
         2e-4, 'rad/s^(3/2)', 'Kalman filter: white angular acceleration noise on q',
         minimum=0.0, maximum=1e3)
