@@ -11,8 +11,9 @@ step: a step without its report is taken with the pumps stopped.
 With ``sensors.model: realistic`` it measures the state
 (:class:`~vbs_ros.estimation.sensors.SensorSuite`, the world's water) and the public topics
 carry the readings (the pressure depth, the AHRS pitch and gyro, the level sensors; no sensor
-gives the heave velocity: NaN in ``/vbs/twist``), and all of them go, with the step, on
-``/vbs/sensors``, which the supervisor's state estimator takes (docs/sensors.md).
+gives the heave velocity: NaN in ``/vbs/twist``), and all of them go, with the step and the
+AHRS accelerometer's heave specific force, on ``/vbs/sensors``, which the supervisor's state
+estimator takes (docs/sensors.md).
 
 How it steps (:class:`Stepping`):
 
