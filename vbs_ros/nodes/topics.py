@@ -78,7 +78,8 @@ TOPICS: tuple[Topic, ...] = (
           'simulated pump hardware and for analysis only'),
     Topic('/vbs/sensors', 'vbs_interfaces/msg/SensorReadings', 'sim_node',
           'realistic sensors: the readings of each step (lockstep; depth m down, pitch rad, '
-          'pitch rate rad/s, tank water N), which the supervisor\'s estimator takes'),
+          'pitch rate rad/s, heave specific force m/s^2, tank water N), which the '
+          'supervisor\'s estimator takes'),
     Topic('/vbs/estimate', 'vbs_interfaces/msg/StateEstimate', 'supervisor_node',
           'realistic sensors: the Kalman estimate of each step (lockstep; odom, depth down; '
           'rad, m/s, rad/s, m, N, N m) with its standard deviations, the disturbance and the '
