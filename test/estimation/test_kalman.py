@@ -141,7 +141,7 @@ def _seconds_to_see_a_step(config: VbsConfig) -> tuple[float, float]:
         after_s = (k - step_at) * config.sim.step_s
         if kf.jumps and seen == math.inf:
             seen = after_s
-        if kf.estimate.force_n > 5.0 and half == math.inf:
+        if k >= step_at and kf.estimate.force_n > 5.0 and half == math.inf:
             half = after_s
         truth = kf.phi @ truth
     return seen, half
