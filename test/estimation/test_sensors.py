@@ -52,6 +52,19 @@ def test_depth_is_pressure_converted_with_the_assumed_density():
     assert SensorSuite.from_config(biased).measure(0, X).depth_m == pytest.approx(300.1)
 
 
+def test_depth_conversion_is_the_sensors_own_whatever_the_world():
+    """sim_node has only the world's parameters: the conversion must not come from them."""
+    quiet = REALISTIC.replace(**{'sensors.pressure_noise_pa': 0.0, 'sensors.pressure_bias_pa': 0.0,
+                                 'sensors.pressure_quantum_pa': 0.0})
+    world = quiet.replace(**{'environment.atmospheric_pressure_pa': 102325.0,
+                             'environment.gravity_mps2': 9.81 * 1.005})
+    vehicle_side = SensorSuite.from_config(quiet, world).measure(0, X).depth_m
+    world_side = SensorSuite.from_config(world).measure(0, X).depth_m
+    assert world_side == vehicle_side
+    # 1000 Pa more at the surface than the sensor subtracts, and g 0.5 % larger: deeper.
+    assert vehicle_side == pytest.approx(300.0 * 1.005 + 1000.0 / (1025.0 * 9.81), rel=1e-9)
+
+
 def test_noise_and_bias_have_their_figures():
     channel = SensorChannel(noise_sd=0.5, bias=2.0, quantum=0.0)
     rng = np.random.default_rng(0)

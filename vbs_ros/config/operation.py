@@ -269,6 +269,13 @@ class SensorParams:
     assumed_density_kg_m3: float = param(
         1025.0, 'kg/m^3', 'Density the depth sensor converts pressure to depth with (an error '
         'is a depth scale error)', minimum=950.0, maximum=1100.0)
+    assumed_atmosphere_pa: float = param(
+        101325.0, 'Pa', 'Surface pressure the depth sensor subtracts (zeroed at the surface; '
+        'the world\'s environment.atmospheric_pressure_pa differing is a depth offset)',
+        minimum=5e4, maximum=1.5e5)
+    assumed_gravity_mps2: float = param(
+        9.81, 'm/s^2', 'Gravity the depth sensor converts pressure to depth with (the world\'s '
+        'environment.gravity_mps2 differing is a depth scale error)', minimum=9.7, maximum=9.9)
     pitch_noise_rad: float = param(0.001, 'rad', 'AHRS: pitch noise standard deviation',
                                    minimum=0.0, maximum=1.0)
     pitch_bias_rad: float = param(0.0035, 'rad', 'AHRS: pitch offset (mounting and '

@@ -111,16 +111,16 @@ class SensorSuite:
     Parameters
     ----------
     config : VbsConfig
-        ``sensors.*`` (the figures, the seed), ``sim.step_s``, and the vehicle's own idea of
-        the water: ``environment.atmospheric_pressure_pa`` and ``environment.gravity_mps2``
-        for the conversion of pressure to depth.
+        ``sensors.*`` (the figures, the seed, and the depth sensor's own constants for the
+        conversion of pressure to depth: ``assumed_density_kg_m3``, ``assumed_atmosphere_pa``,
+        ``assumed_gravity_mps2``, so that the conversion is the same whatever world the sensor
+        is in) and ``sim.step_s``.
     water : WaterColumn
         The true water column the pressure sensor is in.
     """
 
     def __init__(self, config: VbsConfig, water: WaterColumn) -> None:
         params = config.sensors
-        env = config.environment
         step = config.sim.step_s
         self.water = water
         self.pressure = SensorChannel(params.pressure_noise_pa, params.pressure_bias_pa,
@@ -136,8 +136,8 @@ class SensorSuite:
         self.periods = (_period_steps(params.pressure_rate_hz, step),
                         _period_steps(params.ahrs_rate_hz, step),
                         _period_steps(params.level_rate_hz, step))
-        self._p_atm = env.atmospheric_pressure_pa
-        self._rho_g = params.assumed_density_kg_m3 * env.gravity_mps2
+        self._p_atm = params.assumed_atmosphere_pa
+        self._rho_g = params.assumed_density_kg_m3 * params.assumed_gravity_mps2
         self.accel_interval_s = self.periods[1] * step
         # The bias's walk over one sample interval (m/s^2).
         self._bias_step = params.accel_bias_walk * math.sqrt(self.accel_interval_s)
