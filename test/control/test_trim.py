@@ -12,7 +12,8 @@ from vbs_ros.config import VbsConfig
 from vbs_ros.config.loader import load_config
 from vbs_ros.control.controller import DepthController
 from vbs_ros.control.directive import ControlMode, Directive
-from vbs_ros.control.trim_design import TrimDesign, trim_equilibrium
+from vbs_ros.control.trim import TrimRegulator
+from vbs_ros.control.trim_design import EstimatedDisturbance, TrimDesign, trim_equilibrium
 from vbs_ros.errors import ConfigError
 from vbs_ros.plant.linear import linear_model
 from vbs_ros.plant.state import DW1, DW2
@@ -87,6 +88,31 @@ def test_moment_channel_is_a_decade_below_the_pitch_mode(example):
     poles = np.linalg.eigvals(linear_model(config).A)
     pitch_mode_radps = max(abs(p) for p in poles if abs(p.imag) > 1e-9)
     assert config.controller.observer_moment_bandwidth_radps <= 0.1 * pitch_mode_radps
+
+
+def test_an_estimated_force_is_trimmed_at_once_its_moment_through_the_low_pass():
+    trim = TrimRegulator(design())
+    wm = trim.design.estimate_moment_bandwidth_radps
+    quiet = EstimatedDisturbance((0.0, 0.0), (0.0, 0.0), 0.0, (0.0, 0.0))
+    trim.assume(0.0, quiet, True)
+    force = 10.0 * np.array([L2, L1]) / (L1 + L2)  # 10 N at the centre of gravity
+    moment = np.array([-1.0, 1.0])  # 1 N of water moved fore to aft: a pure moment
+    dt = 0.1
+    half = None
+    for k in range(1, 3001):
+        trim.assume(k * dt, quiet._replace(d_n=tuple(force + moment)), True)
+        if k == 1:
+            # The force is all there at the first step, the moment hardly begun.
+            assert np.sum(trim.estimate_n) == pytest.approx(10.0, abs=1e-9)
+            assert abs(trim.estimate_n[1] - force[1]) < 0.01
+        if half is None and trim.estimate_n[1] - force[1] >= 0.5:  # half the moment's water
+            half = k * dt
+    assert trim.estimate_n == pytest.approx(tuple(force + moment), abs=1e-3)  # in 300 s
+    # A second-order low-pass at wM with damping 0.7 is half-way at wM t = 1.43.
+    assert trim.design.damping == 0.7
+    assert half == pytest.approx(1.43 / wm, rel=0.03)
+    trim.assume(300.1, quiet._replace(d_n=(0.0, 0.0)), False)  # an invalid step: kept
+    assert trim.estimate_n == pytest.approx(tuple(force + moment), abs=1e-3)
 
 
 @pytest.mark.parametrize('sign', [-1.0, 1.0])

@@ -63,6 +63,11 @@ class ControllerParams:
         2.0, '-', 'trim: on an estimated state (sensors.model realistic), the start bands of '
         'the deadband widen by this many standard deviations of the set-point error',
         minimum=0.0, maximum=100.0)
+    trim_estimate_moment_bandwidth_radps: float = param(
+        0.1, 'rad/s', 'trim: on an estimated state (sensors.model realistic), the Kalman '
+        'filter\'s pitch-moment estimate reaches the trim through a low-pass of this natural '
+        'frequency (its force at once), so that the trim does not follow the pitch mode',
+        minimum=0.001, maximum=5.0)
     observer_damping: float = param(0.7, '-', 'trim: damping ratio of the disturbance '
                                      'observer', minimum=0.1, maximum=5.0)
     trim_depth_gain_n_per_m: float = param(

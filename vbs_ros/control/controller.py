@@ -156,7 +156,9 @@ def design_for_config(config: VbsConfig, kind: str | None = None,
                            damping=params.observer_damping,
                            drain_band_n=(params.trim_drain_start_n, params.trim_drain_stop_n),
                            fill_band_n=(params.trim_fill_start_n, params.trim_fill_stop_n),
-                           band_sigmas=params.trim_band_sigmas)
+                           band_sigmas=params.trim_band_sigmas,
+                           estimate_moment_bandwidth_radps=(
+                               params.trim_estimate_moment_bandwidth_radps))
     msg = f'controller kind {kind!r}: use one of {", ".join(KINDS)}'
     raise ConfigError(msg)
 

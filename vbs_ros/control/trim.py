@@ -52,6 +52,7 @@ class TrimRegulator:
         self._d1 = self._d2 = 0.0
         self._on1 = self._on2 = False
         self._widen1 = self._widen2 = 0.0
+        self._moment: tuple[float, float] | None = None
 
     @property
     def estimate_n(self) -> tuple[float, float]:
@@ -100,6 +101,11 @@ class TrimRegulator:
         and :math:`dw_i` (taken as independent): the tanks move for errors the estimate can
         tell from its own uncertainty, not for its noise.
 
+        The estimate's force goes into the trim at once; its moment through a second-order
+        low-pass (``estimate_moment_bandwidth_radps``, ``damping``), so that the trim does not
+        follow the lightly damped pitch mode, which off the design model the filter reads as
+        a moment (docs/sensors.md, section 4).
+
         Parameters
         ----------
         t : float
@@ -111,9 +117,22 @@ class TrimRegulator:
         """
         if not valid:
             return
-        self._d1, self._d2 = disturbance.d_n
-        self._t_prev = t
         design = self.design
+        d1, d2 = disturbance.d_n
+        force = d1 + d2
+        moment = self._s1 * d2 - self._s2 * d1  # the moment, as water moved fore to aft (N)
+        if self._moment is None:
+            self._moment = (moment, 0.0)
+        else:
+            h = t - self._t_prev
+            wm = design.estimate_moment_bandwidth_radps
+            held, rate = self._moment
+            rate += h * (wm * wm * (moment - held) - 2.0 * design.damping * wm * rate)
+            self._moment = (held + h * rate, rate)
+        held = self._moment[0]
+        self._d1 = self._s1 * force - held
+        self._d2 = self._s2 * force + held
+        self._t_prev = t
         speed = design.speed_gain_n_s_per_m * disturbance.w_sd_mps
         (sd1, sd2), (sw1, sw2) = disturbance.d_sd_n, disturbance.dw_sd_n
         sigmas = design.band_sigmas

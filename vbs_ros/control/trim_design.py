@@ -148,6 +148,9 @@ class TrimDesign:
     band_sigmas : float
         With an estimator's disturbance (:meth:`TrimRegulator.assume`), each start band is
         widened by this many standard deviations of the tank's set-point error.
+    estimate_moment_bandwidth_radps : float
+        With an estimator's disturbance, its moment reaches the trim through a second-order
+        low-pass of this natural frequency (rad/s) and damping ``damping``; its force at once.
     """
 
     approach: LqiDesign
@@ -173,6 +176,7 @@ class TrimDesign:
     drain_band_n: tuple[float, float]
     fill_band_n: tuple[float, float]
     band_sigmas: float = 0.0
+    estimate_moment_bandwidth_radps: float = 0.1
 
 
 def force_moment_matrix(lever_arms_m: tuple[float, float]) -> NDArray[np.float64]:
@@ -200,7 +204,8 @@ def design_trim(model: LinearModel, approach: LqiDesign, lever_arms_m: tuple[flo
                 fine_time_constant_s: float, bandwidth_radps: float,
                 moment_bandwidth_radps: float, damping: float,
                 drain_band_n: tuple[float, float],
-                fill_band_n: tuple[float, float], band_sigmas: float = 0.0) -> TrimDesign:
+                fill_band_n: tuple[float, float], band_sigmas: float = 0.0,
+                estimate_moment_bandwidth_radps: float = 0.1) -> TrimDesign:
     r"""Design the ``trim`` kind on a linear model.
 
     Parameters
@@ -227,6 +232,8 @@ def design_trim(model: LinearModel, approach: LqiDesign, lever_arms_m: tuple[flo
     band_sigmas : float
         The start bands widen by this many standard deviations of the set-point error when
         the disturbance comes from a state estimator (:meth:`TrimRegulator.assume`).
+    estimate_moment_bandwidth_radps : float
+        The low-pass of that estimator's moment on its way to the trim (rad/s).
 
     Raises
     ------
@@ -274,7 +281,8 @@ def design_trim(model: LinearModel, approach: LqiDesign, lever_arms_m: tuple[flo
                       damping=float(damping),
                       drain_band_n=(float(drain_band_n[0]), float(drain_band_n[1])),
                       fill_band_n=(float(fill_band_n[0]), float(fill_band_n[1])),
-                      band_sigmas=float(band_sigmas))
+                      band_sigmas=float(band_sigmas),
+                      estimate_moment_bandwidth_radps=float(estimate_moment_bandwidth_radps))
 
 
 def trim_equilibrium(design: TrimDesign, disturbance: Sequence[float],
