@@ -15,7 +15,13 @@ import pytest
 import rclpy
 from rclpy.parameter import Parameter
 
-from vbs_interfaces.msg import MissionDirective, PumpDemand, PumpReport, VehicleState
+from vbs_interfaces.msg import (
+    MissionDirective,
+    PumpDemand,
+    PumpReport,
+    StateEstimate,
+    VehicleState,
+)
 from vbs_ros.control.directive import Phase
 from vbs_ros.errors import MissionRefused
 from vbs_ros.mission.records import MissionGoal, Observation
@@ -66,19 +72,31 @@ def report(step, flow=0.0, **fields):
     return msg
 
 
-def test_an_unknown_phase_or_mode_is_dropped_and_the_controller_goes_on(ros_context, executor):
-    controller = add(executor, ControllerNode(context=ros_context))
+#: What the controller pairs with the directive: the true state, or the estimate.
+CONTROLLER_INPUT = {'ideal': ('/vbs/state', state),
+                    'realistic': ('/vbs/estimate',
+                                  lambda step, **fields: StateEstimate(step=step,
+                                                                       sensor_valid=True,
+                                                                       **fields))}
+
+
+@pytest.mark.parametrize('model', sorted(CONTROLLER_INPUT))
+def test_an_unknown_phase_or_mode_is_dropped_and_the_controller_goes_on(ros_context, executor,
+                                                                        model):
+    controller = add(executor, ControllerNode(context=ros_context, parameter_overrides=[
+        Parameter('sensors.model', value=model)]))
     rogue = talker(executor, ros_context)
-    state_pub = rogue.create_publisher(VehicleState, '/vbs/state', 10)
+    topic, make_input = CONTROLLER_INPUT[model]
+    input_pub = rogue.create_publisher(type(make_input(0)), topic, 10)
     directive_pub = rogue.create_publisher(MissionDirective, '/vbs/mission/directive', 10)
     demands = []
     subscribe(rogue, '/vbs/pump_demand', demands.append)
-    connect(executor, state_pub, directive_pub)
+    connect(executor, input_pub, directive_pub)
     directive_pub.publish(MissionDirective(step=0, phase='FOO', mode=2, target_depth_m=10.0))
     directive_pub.publish(MissionDirective(step=0, phase='HOVER', mode=99, target_depth_m=10.0))
     directive_pub.publish(MissionDirective(step=0, phase='HOVER', mode=2,
                                            target_depth_m=math.inf))
-    state_pub.publish(state(0, z_m=10.0))
+    input_pub.publish(make_input(0, z_m=10.0))
     assert spin_until(executor, lambda: controller.guard.rejected.get(
         '/vbs/mission/directive') == 3, timeout_s=5.0)
     assert demands == []  # nothing paired with a dropped directive

@@ -50,7 +50,8 @@ def test_a_protocol_client_starts_a_dive_and_watches_it_go_down(tmp_path):
                 break
         assert up.poll() is None, 'vbs up ended'
         done = subprocess.run([*CLIENT, f'ws://127.0.0.1:{port}', '--topics', '/vbs/depth',
-                               '/vbs/state', '/diagnostics', '--start-mission', '50',
+                               '/vbs/sensors', '/vbs/state', '/diagnostics',
+                               '--start-mission', '50',
                                '--seconds', '6'], capture_output=True, text=True, timeout=60)
     finally:
         up.send_signal(signal.SIGINT)
@@ -65,13 +66,19 @@ def test_a_protocol_client_starts_a_dive_and_watches_it_go_down(tmp_path):
                          'message': 'mission accepted: 50 m, hover 60 s'}
     messages = [e for e in events if e['event'] == 'message']
     depth = [(e['t_ns'], e['msg']['data']) for e in messages if e['topic'] == '/vbs/depth']
+    readings = {e['t_ns']: e['msg'] for e in messages if e['topic'] == '/vbs/sensors'}
     states = {e['t_ns']: e['msg'] for e in messages if e['topic'] == '/vbs/state'}
     diagnostics = [e['msg'] for e in messages if e['topic'] == '/diagnostics']
     assert len(depth) > 20
     assert depth[-1][1] > depth[0][1] + 1.0  # it goes down
-    for t_ns, z in depth:  # decoded with the advertised VehicleState schema: the same depth
-        if t_ns in states:
-            assert states[t_ns]['z_m'] == z
+    paired = [(z, readings[t_ns], states[t_ns]) for t_ns, z in depth
+              if t_ns in readings and t_ns in states]
+    assert paired
+    # Decoded with the advertised SensorReadings and VehicleState schemas: /vbs/depth is the
+    # pressure sensor's reading, within its bias, noise and 0.1 s hold of the true depth.
+    for z, reading, true_state in paired:
+        assert reading['depth_m'] == z
+        assert abs(true_state['z_m'] - z) < 0.1
     names = {s['name'] for d in diagnostics for s in d['status']}
     assert {'vbs/pump1', 'vbs/mission', 'vbs/lockstep'} <= names
     times = [e['t_ns'] for e in events if e['event'] == 'time']

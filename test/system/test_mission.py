@@ -30,7 +30,7 @@ from rosbags.typesys import Stores, get_typestore
 from vbs_ros.bag.analysis import read_mission
 from vbs_ros.config import load_config
 from vbs_ros.harness.system import VbsSystem
-from vbs_ros.nodes.topics import REALISTIC_ONLY, TOPICS
+from vbs_ros.nodes.topics import TOPICS
 from vbs_ros.sim.offline import run_offline
 
 pytestmark = pytest.mark.ros  # real DDS: needs rclpy and the built interfaces
@@ -100,8 +100,8 @@ def test_bag_metadata_is_what_jazzy_ros2_bag_info_expects(flown):
 
 def test_rosbags_and_mcap_read_the_same_counts_and_values(flown):
     _, run, _ = flown
-    published = {topic: n for topic, n in run.messages_published.items()
-                 if topic not in REALISTIC_ONLY}  # none with ideal sensors: not in the bag
+    # A topic no message went out on (the estimate with ideal sensors) has none in the bag.
+    published = {topic: n for topic, n in run.messages_published.items() if n}
     with (run.bag / f'{run.bag.name}.mcap').open('rb') as stream:
         mcap_counts = Counter(channel.topic for _, channel, _ in
                               make_reader(stream).iter_messages())
@@ -110,9 +110,10 @@ def test_rosbags_and_mcap_read_the_same_counts_and_values(flown):
     depths = []
     with AnyReader([run.bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         counts = Counter(c.topic for c, _, _ in reader.messages())
-        wanted = [c for c in reader.connections if c.topic == '/vbs/depth']
+        # The truth: /vbs/depth is the pressure sensor's with realistic sensors.
+        wanted = [c for c in reader.connections if c.topic == '/vbs/state']
         for connection, _, raw in reader.messages(connections=wanted):
-            depths.append(reader.deserialize(raw, connection.msgtype).data)
+            depths.append(reader.deserialize(raw, connection.msgtype).z_m)
     assert dict(counts) == published
     z = run.trajectory['z_m']
     assert depths[:len(z)] == list(z)  # float64 round-trips to the bit
