@@ -22,13 +22,13 @@ from rclpy.parameter import Parameter
 from vbs_ros.bag.analysis import read_mission
 from vbs_ros.bag.damage import BagDamaged
 from vbs_ros.bag.replay import replay_items
-from vbs_ros.config import load_config
+from vbs_ros.config import VbsConfig, load_config
 from vbs_ros.errors import BagError, ConfigError
 from vbs_ros.harness.system import VbsSystem
 from vbs_ros.nodes.controller_node import ControllerNode
 from vbs_ros.nodes.replay_node import ReplayNode
 from vbs_ros.nodes.runner import make_executor, spin_until
-from vbs_ros.nodes.topics import subscribe
+from vbs_ros.nodes.topics import SUBSCRIPTIONS, subscribe
 
 pytestmark = pytest.mark.ros  # real DDS: needs rclpy and the built interfaces
 
@@ -61,15 +61,30 @@ def test_schedule_keeps_the_recorded_timing_and_regenerates_the_clock(short_dive
             list(replay_items(run.bag, rate=rate))
 
 
-def test_a_controller_run_against_the_recording_gives_the_recorded_demands(short_dive,
-                                                                          ros_context):
-    config, run = short_dive
+@pytest.fixture(scope='module', params=['ideal', 'realistic'])
+def dive_of_each_sensor_model(request, tmp_path_factory):
+    """The short dive, and the same on the other sensor model (about 3 s more)."""
+    model = request.param
+    if VbsConfig().sensors.model == model:
+        return request.getfixturevalue('short_dive')
+    config = load_config(None, ['mission.target_depth_m=30', 'mission.hover_duration_s=20',
+                                f'sensors.model={model}'])
+    bag = tmp_path_factory.mktemp(f'replay_{model}') / 'dive'
+    with VbsSystem(config, bag=bag, log_level='warn') as system:
+        return config, system.fly()
+
+
+def test_a_controller_run_against_the_recording_gives_the_recorded_demands(
+        dive_of_each_sensor_model, ros_context):
+    config, run = dive_of_each_sensor_model
     executor = make_executor(ros_context)
     replay = ReplayNode(context=ros_context, parameter_overrides=[
         Parameter('bag_path', value=str(run.bag)), Parameter('rate', value=0.0),
-        Parameter('topics', value=['/vbs/state', '/vbs/mission/directive'])])
+        # What the controller takes: the state or the estimate (the other one it ignores).
+        Parameter('topics', value=list(SUBSCRIPTIONS['controller_node']))])
     controller = ControllerNode(context=ros_context, parameter_overrides=[
-        Parameter('use_sim_time', value=True)])
+        Parameter('use_sim_time', value=True),
+        Parameter('sensors.model', value=config.sensors.model)])
     listener = rclpy.create_node('demand_listener', context=ros_context)
     demands = {}
     subscribe(listener, '/vbs/pump_demand',
