@@ -35,6 +35,9 @@ def main() -> int:
         return 1
     future = client.call_async(StartMission.Request(target_depth_m=target, hover_duration_s=5.0))
     rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
+    if future.result() is None:
+        print(json.dumps({'error': 'no answer from /vbs/start_mission within 10 s'}))
+        return 1
     seen['accepted'] = future.result().accepted
     seen['message'] = future.result().message
     deadline = time.monotonic() + 120.0

@@ -128,7 +128,13 @@ def test_killing_the_harness_takes_its_nodes_down():
         # Killed while it runs, not while its nodes still import (a node that finds its
         # parent gone when it gets to run ends at once, but imports take seconds on a
         # loaded machine).
-        assert any('nodes up' in line for line in up.stderr)  # stops reading at that line
+        said = []
+        for line in up.stderr:  # stops reading at the 'nodes up' line
+            said.append(line)
+            if 'nodes up' in line:
+                break
+        else:
+            raise AssertionError(f'vbs up ended before its nodes were up: {"".join(said)}')
         up.send_signal(signal.SIGKILL)
         up.wait(timeout=10)
         deadline = time.monotonic() + 10.0

@@ -26,16 +26,26 @@ NODES = ('sim_node', 'controller_node', 'pump_driver_node', 'supervisor_node')
 def test_a_plain_client_starts_a_dive_on_a_multi_process_system():
     up = subprocess.Popen([sys.executable, '-m', 'vbs_ros', 'up', '--processes', '--config',
                            str(ROOT / 'config' / 'de1.yaml'),
-                           '--set', 'sim.real_time_factor=40'],
+                           # 10: at 40 times real time on two loaded cores the realistic
+                           # sensors' supervisor falls behind the paced steps while idle.
+                           '--set', 'sim.real_time_factor=10'],
                           stderr=subprocess.PIPE, text=True)
+    said = []
     try:
+        for line in up.stderr:  # the client comes once vbs up says its nodes are up
+            said.append(line)
+            if 'nodes up' in line:
+                break
+        assert said and 'nodes up' in said[-1], f'vbs up ended: {"".join(said)}'
         client = subprocess.run([sys.executable, str(HERE / 'contract_client.py'), '100', '15'],
                                 capture_output=True, text=True, timeout=180)
+        assert client.stdout.strip(), client.stderr
         seen = json.loads(client.stdout.strip().splitlines()[-1])
     finally:
         up.send_signal(signal.SIGTERM)
-        _, stderr = up.communicate(timeout=30)
-    assert seen['accepted'], seen
+        _, rest = up.communicate(timeout=30)
+    stderr = ''.join(said) + rest
+    assert seen.get('accepted'), seen
     assert seen['message'] == 'mission accepted: 100 m, hover 5 s'
     assert seen['max_depth_m'] >= 15.0
     assert seen['phases'][:2] == ['IDLE', 'SINK']

@@ -71,6 +71,10 @@ __all__ = ['VbsSystem', 'SystemRun', 'Progress', 'NODE_NAMES']
 
 #: How often the running system checks its node processes (s of wall time).
 POLL_S = 0.5
+#: How long the nodes may take to connect (s of wall time). Four node processes import
+#: rclpy and numpy in about 10 s of CPU; on two loaded cores that is over 30 s of wall time.
+#: A node process that ends while starting is refused at once, so the wait is for a hang.
+CONNECT_TIMEOUT_S = 90.0
 
 
 @dataclass(frozen=True)
@@ -237,9 +241,9 @@ class VbsSystem:
         self._start_client = self.collector.create_client(StartMission, '/vbs/start_mission')
         self._abort_client = self.collector.create_client(Trigger, '/vbs/abort')
         self._sim_run_client = self.collector.create_client(SetBool, '/vbs/sim/run')
-        if not self._spin_until(self._connected, timeout_s=30.0):
-            msg = (f'the nodes did not connect within 30 s on ROS domain {self.domain_id} '
-                   f'(logs: {self.log_dir})')
+        if not self._spin_until(self._connected, timeout_s=CONNECT_TIMEOUT_S):
+            msg = (f'the nodes did not connect within {CONNECT_TIMEOUT_S:g} s on ROS domain '
+                   f'{self.domain_id} (logs: {self.log_dir})')
             raise VbsError(msg)
         if self._claim is None:  # a claimed domain is this system's alone
             self._refuse_a_shared_domain()
