@@ -71,14 +71,17 @@ def test_a_protocol_client_starts_a_dive_and_watches_it_go_down(tmp_path):
     diagnostics = [e['msg'] for e in messages if e['topic'] == '/diagnostics']
     assert len(depth) > 20
     assert depth[-1][1] > depth[0][1] + 1.0  # it goes down
-    paired = [(z, readings[t_ns], states[t_ns]) for t_ns, z in depth
-              if t_ns in readings and t_ns in states]
+    paired = [(z, readings.get(t_ns), states[t_ns]) for t_ns, z in depth if t_ns in states]
     assert paired
-    # Decoded with the advertised SensorReadings and VehicleState schemas: /vbs/depth is the
-    # pressure sensor's reading, within its bias, noise and 0.1 s hold of the true depth.
+    # Decoded with the advertised schemas. Ideal sensors (no /vbs/sensors): /vbs/depth is the
+    # state's depth. Realistic: the pressure sensor's reading, within its bias, noise and
+    # 0.1 s hold of the true depth.
     for z, reading, true_state in paired:
-        assert reading['depth_m'] == z
-        assert abs(true_state['z_m'] - z) < 0.1
+        if not readings:
+            assert true_state['z_m'] == z
+        elif reading is not None:
+            assert reading['depth_m'] == z
+            assert abs(true_state['z_m'] - z) < 0.1
     names = {s['name'] for d in diagnostics for s in d['status']}
     assert {'vbs/pump1', 'vbs/mission', 'vbs/lockstep'} <= names
     times = [e['t_ns'] for e in events if e['event'] == 'time']

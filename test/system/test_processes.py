@@ -26,9 +26,7 @@ NODES = ('sim_node', 'controller_node', 'pump_driver_node', 'supervisor_node')
 def test_a_plain_client_starts_a_dive_on_a_multi_process_system():
     up = subprocess.Popen([sys.executable, '-m', 'vbs_ros', 'up', '--processes', '--config',
                            str(ROOT / 'config' / 'de1.yaml'),
-                           # 10: at 40 times real time on two loaded cores the realistic
-                           # sensors' supervisor falls behind the paced steps while idle.
-                           '--set', 'sim.real_time_factor=10'],
+                           '--set', 'sim.real_time_factor=40'],
                           stderr=subprocess.PIPE, text=True)
     said = []
     try:
