@@ -165,7 +165,7 @@ def _drain(executor, node: RecorderNode) -> None:
 
 def main(args: list[str] | None = None) -> int:
     """Record until SIGINT or SIGTERM, then drain what is in flight and close the bag."""
-    return spin_node(RecorderNode, args, drain=_drain)
+    return spin_node(RecorderNode, args, drain=_drain, stop_limit_s=None)  # the bag must close
 
 
 if __name__ == '__main__':

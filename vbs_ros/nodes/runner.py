@@ -71,9 +71,15 @@ def _die_with_parent() -> None:
         sys.exit(1)
 
 
+#: How long a node may take to end once told to (s): a teardown that hangs beyond it (DDS
+#: with its peers gone, say) is cut short, so that a node never outlives its harness.
+STOP_LIMIT_S = 5.0
+
+
 def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
               drain: Callable[[Executor, Node], None] | None = None,
-              fatal: Callable[[Any], str] | None = None) -> int:
+              fatal: Callable[[Any], str] | None = None,
+              stop_limit_s: float | None = STOP_LIMIT_S) -> int:
     """Create the node, spin it until SIGINT or SIGTERM, destroy it (closing what it holds).
 
     The signals are handled here, not by rclpy (whose SIGTERM handler ends the process
@@ -82,13 +88,23 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
     node may also end the run by shutting rclpy down (replay_node at the end of its bag).
     ``fatal(node)``, when given, says why a node that was created cannot run ('' if it
     can): the executable then ends at once with exit code 2, as it does when creating the
-    node raises a :class:`~vbs_ros.errors.VbsError` (a bad parameter file, say).
+    node raises a :class:`~vbs_ros.errors.VbsError` (a bad parameter file, say). Once a
+    signal has come, the process ends within ``stop_limit_s`` (exit code 1 if it had to be
+    cut short; None: no limit, for a node whose teardown must finish, the recorder's bag).
     """
     _die_with_parent()
     stop = threading.Event()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+    def on_signal(*_: Any) -> None:
+        if stop_limit_s is not None and not stop.is_set():
+            limit = threading.Timer(stop_limit_s, os._exit, (1,))
+            limit.daemon = True  # a node that ends in time does not wait for it
+            limit.start()
+        stop.set()
+
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+        signal.signal(sig, on_signal)
     node = None
     executor = make_executor(rclpy.get_default_context())
     try:
