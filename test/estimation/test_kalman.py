@@ -86,7 +86,7 @@ def test_the_estimate_tracks_w_and_converges_on_a_step_disturbance():
 
 def test_the_discrete_model_is_the_exponential_of_the_continuous_one():
     model = design_model(IDEAL)
-    density = np.array([0.0, 1e-3, 2e-3, 0.0, 0.0, 0.0, 0.1, 0.05, 1e-4])
+    density = np.array([0.0, 1e-3, 2e-3, 0.0, 0.0, 0.0, 0.1, 0.05, 1e-4, 0.0, 0.0])
     phi, gamma, qd = discretise(model, (0.7, 0.6), 0.1, density)
     assert np.allclose(phi[:6, :6], expm(np.asarray(model.A) * 0.1), atol=1e-12)
     assert np.allclose(gamma[4:6], np.eye(2) * 0.1)
@@ -94,7 +94,15 @@ def test_the_discrete_model_is_the_exponential_of_the_continuous_one():
     assert qd[6, 6] == pytest.approx(0.1 ** 2 * 0.1, rel=1e-9)
     assert qd[7, 7] == pytest.approx(0.05 ** 2 * 0.1, rel=1e-9)
     assert qd[8, 8] == pytest.approx(1e-4 ** 2 * 0.1, rel=1e-9)
-    assert np.array_equal(phi[8], np.eye(9)[8])  # the bias moves nothing, nothing moves it
+    assert np.array_equal(phi[8], np.eye(11)[8])  # the bias moves nothing, nothing moves it
+    # An unexplained flow fills its own tank, as a flow held over the step does.
+    assert np.allclose(phi[4:6, 9:11], gamma[4:6], atol=1e-12)
+    assert np.array_equal(phi[9:11, 9:11], np.eye(2))
+    walk = density.copy()
+    walk[9:11] = 0.2
+    qd_leak = discretise(model, (0.7, 0.6), 0.1, walk)[2] - qd
+    assert qd_leak[9, 9] == pytest.approx(0.2 ** 2 * 0.1, rel=1e-9)
+    assert qd_leak[4, 4] == pytest.approx(0.2 ** 2 * 0.1 ** 3 / 3, rel=1e-6)  # integrated walk
     assert np.allclose(qd, qd.T) and np.all(np.linalg.eigvalsh(qd) >= -1e-15)
 
 
@@ -113,7 +121,7 @@ def test_a_dropout_predicts_without_measurements():
 def test_the_step_detector_fires_on_a_force_step_and_not_on_noise():
     sensors = SensorSuite.from_config(REALISTIC)
     kf = KalmanEstimator(REALISTIC, sensors)
-    truth = np.zeros(9)
+    truth = np.zeros(11)
     truth[3] = 300.0
     for k in range(6000):  # 600 s of hover on noise alone, then a +10 N step
         if k == 6000 - 600:
@@ -129,7 +137,7 @@ def _seconds_to_see_a_step(config: VbsConfig) -> tuple[float, float]:
     """After a +10 N step in a 300 m hover: when the detector fires, when the estimate is 5 N."""
     sensors = SensorSuite.from_config(config)
     kf = KalmanEstimator(config, sensors)
-    truth = np.zeros(9)
+    truth = np.zeros(11)
     truth[3] = 300.0
     step_at = 600  # 60 s of hover on noise alone first
     seen = half = math.inf
@@ -156,3 +164,43 @@ def test_the_accelerometer_sees_a_force_step_sooner_than_the_depth_alone():
     assert depth_seen >= 1.5  # the depth alone: once it has moved several times its noise
     assert depth_seen >= 2.0 * seen
     assert half < depth_half
+
+
+def _leak_followed(config: VbsConfig) -> tuple[float, float, float]:
+    """The estimated leak, the tank's error and its deviation (N/s, N, N) after a leak.
+
+    0.05 kg/s into the fore tank for the last 120 s of a 300 m hover, after 600 s on noise.
+    """
+    sensors = SensorSuite.from_config(config)
+    kf = KalmanEstimator(config, sensors)
+    truth = np.zeros(11)
+    truth[3] = 300.0
+    for k in range(7200):
+        if k == 6000:
+            truth[9] = 0.05 * config.environment.gravity_mps2
+        kf.step((0.0, 0.0), sensors.measure(k, tuple(truth[:6])), True)
+        truth = kf.phi @ truth
+    estimate = kf.estimate
+    return estimate.leak_n_per_s[0], estimate.x[4] - truth[4], estimate.sd[4]
+
+
+def test_a_leak_is_found_by_its_level_detector_and_followed():
+    leak, error, sd = _leak_followed(REALISTIC)
+    assert leak == pytest.approx(0.05 * 9.81, rel=0.02)
+    assert abs(error) < 1.0 and sd < 0.5  # the level sensor's offset (0.3 N) and noise
+    # Without a detector the filter trusts its count of the flows: the leak is never seen.
+    leak, error, _ = _leak_followed(REALISTIC.replace(**{'sensors.level_jump_threshold': 1e6}))
+    assert leak == 0.0 and error < -50.0
+
+
+def test_the_level_detectors_are_quiet_on_noise_and_a_force_step():
+    sensors = SensorSuite.from_config(REALISTIC)
+    kf = KalmanEstimator(REALISTIC, sensors)
+    truth = np.zeros(11)
+    truth[3] = 300.0
+    for k in range(12000):  # 1200 s of hover, a +10 N step after 600 s
+        if k == 6000:
+            truth[6] = 10.0
+        kf.step((0.0, 0.0), sensors.measure(k, tuple(truth[:6])), True)
+        truth = kf.phi @ truth
+    assert kf.jumps >= 1 and kf.leak_jumps == 0 and kf.estimate.leak_n_per_s == (0.0, 0.0)

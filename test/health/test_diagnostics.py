@@ -2,7 +2,8 @@
 """The health entries of /diagnostics through the offline core.
 
 Every fault kind of config/faults/ shows on the right entry, at WARN or ERROR, within 2 s of
-sim time; a healthy mission shows no ERROR and nothing the model does not explain.
+sim time on the true state and within 8 s on measured data (the filter's leak estimate, the
+force's 10 s mean); a healthy mission shows no ERROR and nothing the model does not explain.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from vbs_ros.config import VbsConfig
 from vbs_ros.faults import FaultKind, load_faults
 from vbs_ros.health.diagnostics import (
     BATTERY_WARN_RESERVES,
+    MEASURED_FORCE_WARN_N,
     HealthMonitor,
     Level,
     LockstepHealth,
@@ -40,9 +42,13 @@ def entry_for(fault) -> str:
             FaultKind.EXTERNAL_FORCE: lambda f: 'vbs/buoyancy'}[fault.kind](fault)
 
 
-def fly(faults=()):
-    """The DE1 mission offline with ``faults``, and its health entries."""
-    config = VbsConfig()
+#: How soon a fault must show, by sensor model (s of sim time).
+SHOWS_WITHIN_S = {'ideal': 2.0, 'realistic': 8.0}
+
+
+def fly(faults=(), model='ideal'):
+    """The DE1 mission offline with ``faults`` on ``model`` sensors, and its health entries."""
+    config = VbsConfig().replace(**{'sensors.model': model})
     monitor = HealthMonitor(config)
     run = run_offline(config, faults=faults, health=monitor)
     return run, monitor.history
@@ -51,6 +57,11 @@ def fly(faults=()):
 @pytest.fixture(scope='module')
 def healthy():
     return fly()
+
+
+@pytest.fixture(scope='module')
+def healthy_measured():
+    return fly(model='realistic')
 
 
 def levels(history, name):
@@ -62,11 +73,12 @@ def test_every_fault_kind_has_a_file():
     assert kinds == set(FaultKind)
 
 
+@pytest.mark.parametrize('model', sorted(SHOWS_WITHIN_S))
 @pytest.mark.parametrize('path', FAULT_FILES, ids=lambda p: p.stem)
-def test_each_fault_shows_on_its_entry_within_2_s(path, healthy):
+def test_each_fault_shows_on_its_entry_in_time(path, model, healthy):
     (fault,) = load_faults(path)
     name = entry_for(fault)
-    _, history = fly((fault,))
+    _, history = fly((fault,), model)
     entries = levels(history, name)
     before = [e for t, e in entries if fault.at_s - 10.0 <= t < fault.at_s]
     assert before and all(e.level is Level.OK for e in before), before
@@ -81,7 +93,7 @@ def test_each_fault_shows_on_its_entry_within_2_s(path, healthy):
     flagged = [(t, e) for t, e in entries if t >= fault.at_s and e.level >= Level.WARN]
     assert flagged, f'{name} never showed {fault.kind.value}'
     t, e = flagged[0]
-    assert t <= seen_from + 2.0, (t, e)
+    assert t <= seen_from + SHOWS_WITHIN_S[model], (t, e)
     assert e.level in (Level.WARN, Level.ERROR)
 
 
@@ -104,6 +116,26 @@ def test_a_healthy_mission_has_no_error_and_nothing_unexplained(healthy):
     assert all(e.level is Level.OK for e in hover)  # mid-fill in the hover: not near a limit
     sink = [e for t, e in levels(history, 'vbs/tank1') if 100.0 <= t <= 800.0]
     assert all(e.level is Level.WARN and 'near its limit' in e.message for e in sink)
+
+
+def test_a_healthy_mission_on_measured_data_shows_nothing_unexplained(healthy_measured):
+    run, history = healthy_measured
+    assert run.summary['completed']
+    for t, entries in history:
+        assert all(e.level is not Level.ERROR for e in entries), (t, entries)
+    buoyancy = levels(history, 'vbs/buoyancy')
+    settling = [t for t, e in buoyancy if e.level is Level.STALE]
+    assert settling == [float(k) for k in range(len(settling))] and 3 <= len(settling) <= 10
+    judged = [e for t, e in buoyancy if t > settling[-1]]
+    assert all(e.level is Level.OK for e in judged), [e for e in judged if e.level]
+    forces = [abs(float(e.value('unexplained_force_n'))) for e in judged]
+    assert max(forces) < MEASURED_FORCE_WARN_N and float(judged[0].value('window_s')) == 10.0
+    for name in ('vbs/tank1', 'vbs/tank2'):
+        tank = [e for _, e in levels(history, name)]
+        assert not [e for e in tank if 'without the pump' in e.message], name
+        # No leak detector fired: the filter's unexplained flows stayed 0, and known to be.
+        assert {(e.value('unexplained_flow_kg_per_s'), e.value('unexplained_flow_sd_kg_per_s'))
+                for e in tank} == {('0', '0')}, name
 
 
 def test_battery_levels_against_the_reserve():

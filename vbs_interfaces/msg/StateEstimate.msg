@@ -12,9 +12,11 @@ float64 dw2_n               # aft tank water relative to half-full, N, positive 
 float64 force_n             # disturbance force, N, positive down
 float64 moment_n_m          # disturbance pitch moment, N m, positive nose up
 float64 accel_bias_mps2     # the accelerometer's heave bias, m/s^2
-float64[9] sd               # standard deviation of each of the above, in their order and units
-                            # (theta, w, q, z, dw1, dw2, force, moment, accel_bias): the
-                            # covariance's diagonal
+float64[2] leak_n_per_s     # water entering the fore and aft tank other than the pump's counted
+                            # flow (a leak), N/s, positive filling
+float64[11] sd              # standard deviation of each of the above, in their order and units
+                            # (theta, w, q, z, dw1, dw2, force, moment, accel_bias, leak1,
+                            # leak2): the covariance's diagonal
 float64[2] disturbance_n    # the disturbance as the water in the fore and aft tank that makes it, N
 float64[2] disturbance_sd_n # their standard deviations, N
 float64 depth_meas_m        # the readings it took (held between samples): pressure depth, m, down

@@ -138,7 +138,7 @@ def _estimation_row(msg: Any, step_s: float) -> tuple[float, ...]:
     return (msg.step * step_s, msg.depth_meas_m, msg.pitch_meas_rad, msg.pitch_rate_meas_radps,
             *msg.tank_meas_n, msg.heave_accel_meas_mps2, msg.theta_rad, msg.w_mps, msg.q_radps,
             msg.z_m, msg.dw1_n, msg.dw2_n, msg.force_n, msg.moment_n_m, msg.accel_bias_mps2,
-            *msg.sd)
+            *msg.leak_n_per_s, *msg.sd)
 
 
 def bag_damage(path: str | Path) -> BagDamage:

@@ -335,3 +335,14 @@ class SensorParams:
                                 maximum=1e4)
     moment_walk: float = param(0.02, 'N m/s^(1/2)', 'Kalman filter: random walk of the '
                                'disturbance moment', minimum=0.0, maximum=1e4)
+    leak_walk: float = param(
+        0.0, 'N/s^(3/2)', 'Kalman filter: random walk of the water each tank takes without '
+        'its pump (a leak; a delivery other than counted); 0: it changes only in the steps '
+        'the level detectors find', minimum=0.0, maximum=1e4)
+    level_jump_threshold: float = param(
+        10.0, '-', 'Kalman filter: alarm level of the CUSUM of the normalised innovations of '
+        'each tank level that detects a leak (water the counted flows do not explain)',
+        minimum=0.5, maximum=1e6)
+    jump_leak_n_per_s: float = param(
+        1.0, 'N/s', 'Kalman filter: standard deviation added to a tank\'s unexplained flow '
+        'on a detected leak (0: none)', minimum=0.0, maximum=1e4)

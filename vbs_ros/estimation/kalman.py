@@ -1,39 +1,48 @@
 # SPDX-License-Identifier: Apache-2.0
 r"""The state estimator: a linear discrete Kalman filter over the vertical-plane model.
 
-The state is the vehicle's with a disturbance force and pitch moment and the accelerometer's
-bias, :math:`s = (\theta, w, q, z, dw_1, dw_2, F, M, b)` (rad, m/s, rad/s, m, N, N, N, N m,
-m/s^2); the
-model is the one the controller is designed on (:func:`vbs_ros.control.controller.design_model`:
-Eq. 25 linearised, or Eq. 33), with the pump flows as known inputs and the disturbance as
-random walks:
+The state is the vehicle's with a disturbance force and pitch moment, the accelerometer's
+bias and the water each tank takes without its pump,
+:math:`s = (\theta, w, q, z, dw_1, dw_2, F, M, b, l_1, l_2)` (rad, m/s, rad/s, m, N, N, N,
+N m, m/s^2, N/s, N/s); the model is the one the controller is designed on
+(:func:`vbs_ros.control.controller.design_model`: Eq. 25 linearised, or Eq. 33), with the
+pump flows as known inputs and the disturbance as random walks:
 
 .. math::
 
-    \dot x = A x + G (F, M)^T + [0; 0; 0; 0; f_1; f_2] + w_x, \qquad
-    \dot F = w_F, \quad \dot M = w_M, \quad \dot b = w_b,
+    \dot x = A x + G (F, M)^T + [0; 0; 0; 0; f_1 + l_1; f_2 + l_2] + w_x, \qquad
+    \dot F = w_F, \quad \dot M = w_M, \quad \dot b = w_b, \quad \dot l_i = w_l,
 
 :math:`G = E T^{-1}` the heave and pitch acceleration of a force and a moment
 (:math:`E` the tank columns of :math:`A`, :math:`T` from the lever arms,
 :func:`vbs_ros.control.trim_design.force_moment_matrix`). :math:`F` is positive down; it includes
 what the linear model misses (the quadratic cross-flow drag, a density other than the trim
-density). White noise drives w and q (``sensors.heave_process_noise``,
-``sensors.pitch_process_noise``) and the random walks (``sensors.force_walk``,
-``sensors.moment_walk``, the bias's ``sensors.accel_bias_walk``); the model is discretised
+density). :math:`l_i` is water that enters tank i (N/s; negative: leaves) other than the
+flow the driver counts: a leak, or a pump that delivers other than its displacement says.
+Without it the filter would trust its count of the flows over the level sensor for ever, and
+a leaking tank's estimate would stay where the count puts it. White noise drives w and q
+(``sensors.heave_process_noise``, ``sensors.pitch_process_noise``) and the random walks
+(``sensors.force_walk``, ``sensors.moment_walk``, the bias's ``sensors.accel_bias_walk``,
+the unexplained flows' ``sensors.leak_walk``, 0 by default: the level noise a walk lets into
+the tank estimates reaches the trim's deadband, and a leak is a step the detectors below
+find); the model is discretised
 over the control step exactly (matrix exponential, the flows held over the step, Van Loan's
 method for the process noise).
 
 A step of the disturbance (a weight taken on, water of another density) is far faster than
 a random walk slow enough to leave the hover quiet, so the filter watches its depth and its
-accelerometer innovations for one: a two-sided CUSUM of each one's normalised innovations
+accelerometer innovations for one, and each tank level's for a leak starting: a two-sided
+CUSUM of each one's normalised innovations
 :math:`r = \nu / \sqrt{S}` (:math:`g^\pm = \max(0, g^\pm \pm r - 1/2)`, a shift of one
-standard deviation sought) raises an alarm at ``sensors.jump_threshold`` (depth) or
-``sensors.accel_jump_threshold`` (accelerometer). The sum that raised it was last zero
-n steps before: the estimate of when the force changed. A step :math:`\delta F` then would
-have moved the state by :math:`v \delta F`, :math:`v = \Phi^n e_F` (the force, and the heave
-speed and depth it has made since), so the covariance takes :math:`J^2 v v^T`, ``J`` =
-``sensors.jump_force_n``, and the sums start again: the next depth samples move the force,
-w and z together, along what such a step does.
+standard deviation sought) raises an alarm at ``sensors.jump_threshold`` (depth),
+``sensors.accel_jump_threshold`` (accelerometer) or ``sensors.level_jump_threshold`` (a
+tank level). The sum that raised it was last zero n steps before: the estimate of when the
+force (or the leak) changed. A step :math:`\delta F` then would have moved the state by
+:math:`v \delta F`, :math:`v = \Phi^n e_F` (the force, and the heave speed and depth it has
+made since), so the covariance takes :math:`J^2 v v^T`, ``J`` = ``sensors.jump_force_n``, and
+the depth and accelerometer sums start again: the next depth samples move the force, w and z
+together, along what such a step does. A leak the same, with :math:`e_{l_i}` and
+``sensors.jump_leak_n_per_s``, and its own tank's sums.
 
 The measurements are those of :class:`~vbs_ros.estimation.sensors.SensorSuite`: depth,
 pitch, pitch rate, the heave specific force and the two tank levels, each used when its
@@ -66,8 +75,9 @@ if TYPE_CHECKING:
 __all__ = ['STATES', 'Estimate', 'KalmanEstimator', 'discretise']
 
 #: The filter's states, in order.
-STATES = ('theta', 'w', 'q', 'z', 'dw1', 'dw2', 'force', 'moment', 'accel_bias')
-_F, _M, _B = 6, 7, 8
+STATES = ('theta', 'w', 'q', 'z', 'dw1', 'dw2', 'force', 'moment', 'accel_bias', 'leak1',
+          'leak2')
+_F, _M, _B, _L1, _L2 = 6, 7, 8, 9, 10
 _N = len(STATES)
 
 
@@ -82,6 +92,9 @@ class Estimate(NamedTuple):
         The disturbance force (N, positive down) and pitch moment (N m, positive nose up).
     accel_bias_mps2 : float
         The accelerometer's heave bias (m/s^2).
+    leak_n_per_s : (float, float)
+        The water entering the fore and aft tank other than the pump's counted flow (N/s,
+        positive filling): a leak.
     disturbance_n : (float, float)
         The same as the water in the fore and aft tank that would make them (N), the
         :math:`\hat d` of the trim kind (:mod:`vbs_ros.control.trim`).
@@ -95,9 +108,15 @@ class Estimate(NamedTuple):
     force_n: float
     moment_n_m: float
     accel_bias_mps2: float
+    leak_n_per_s: tuple[float, float]
     disturbance_n: tuple[float, float]
     sd: tuple[float, ...]
     disturbance_sd_n: tuple[float, float]
+
+    @property
+    def leak_sd_n_per_s(self) -> tuple[float, float]:
+        """The standard deviations of ``leak_n_per_s`` (N/s)."""
+        return self.sd[_L1], self.sd[_L2]
 
     def for_trim(self) -> EstimatedDisturbance:
         """What the trim kind takes of it (:meth:`~vbs_ros.control.trim.TrimRegulator.assume`)."""
@@ -119,18 +138,19 @@ def discretise(model: LinearModel, lever_arms_m: tuple[float, float], step_s: fl
         :math:`L_1`, :math:`L_2` (m).
     step_s : float
         The step (s).
-    noise_density : ndarray, shape (9,)
+    noise_density : ndarray, shape (11,)
         Standard deviation of the white noise driving each state, per square root of a
         second.
 
     Returns
     -------
-    Phi, Gamma, Qd : ndarray, shape (9, 9), (9, 2), (9, 9)
+    Phi, Gamma, Qd : ndarray, shape (11, 11), (11, 2), (11, 11)
     """
     a = np.zeros((_N, _N))
     a[:6, :6] = model.A
     e = np.asarray(model.A, dtype=float)[[W, Q]][:, [DW1, DW2]]
     a[[W, Q], _F:_B] = e @ np.linalg.inv(force_moment_matrix(lever_arms_m))
+    a[DW1, _L1] = a[DW2, _L2] = 1.0
     b = np.zeros((_N, 2))
     b[DW1, 0] = b[DW2, 1] = 1.0
     joint = np.zeros((_N + 2, _N + 2))
@@ -171,6 +191,7 @@ class KalmanEstimator:
         density[_F] = params.force_walk
         density[_M] = params.moment_walk
         density[_B] = params.accel_bias_walk
+        density[[_L1, _L2]] = params.leak_walk
         arms = (vehicle.tank1_lever_arm_m, vehicle.tank2_lever_arm_m)
         self.phi, self.gamma, self.qd = discretise(design_model(config), arms,
                                                    config.sim.step_s, density)
@@ -184,10 +205,16 @@ class KalmanEstimator:
         self.accel_row = (self._rows[W] - back[W]) / sensors.accel_interval_s
         self.accel_row[_B] = 1.0
         self.gravity_mps2 = config.environment.gravity_mps2
-        self.jump_thresholds = (params.jump_threshold, params.accel_jump_threshold)
-        self.jump_variance = params.jump_force_n ** 2
+        # Each innovation channel's step detector: its alarm level, the state that stepped,
+        # the variance that step gets, and the channels that start again with it (a force
+        # step shows in the depth and the accelerometer alike; a leak in its own tank).
+        force = (_F, params.jump_force_n ** 2, (0, 1))
+        self._detectors = (
+            (params.jump_threshold, *force), (params.accel_jump_threshold, *force),
+            (params.level_jump_threshold, _L1, params.jump_leak_n_per_s ** 2, (2,)),
+            (params.level_jump_threshold, _L2, params.jump_leak_n_per_s ** 2, (3,)))
         self._initial_sd = np.array([0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 10.0, 5.0,
-                                     abs(params.accel_bias_mps2)])
+                                     abs(params.accel_bias_mps2), 0.0, 0.0])
         self.reset()
 
     def reset(self) -> None:
@@ -195,10 +222,11 @@ class KalmanEstimator:
         self.s = np.zeros(_N)
         self.P = np.zeros((_N, _N))
         self._started = False
-        self._cusum = [[0.0, 0.0], [0.0, 0.0]]
-        self._since = [[0, 0], [0, 0]]
+        self._cusum = [[0.0, 0.0] for _ in self._detectors]
+        self._since = [[0, 0] for _ in self._detectors]
         self._k = 0
         self.jumps = 0
+        self.leak_jumps = 0
 
     @property
     def estimate(self) -> Estimate:
@@ -209,7 +237,8 @@ class KalmanEstimator:
         d = t_inv @ s[_F:_B]
         d_sd = np.sqrt(np.maximum(np.diag(t_inv @ self.P[_F:_B, _F:_B] @ t_inv.T), 0.0))
         return Estimate(tuple(float(v) for v in s[:6]), float(s[_F]), float(s[_M]),
-                        float(s[_B]), (float(d[0]), float(d[1])), tuple(float(v) for v in sd),
+                        float(s[_B]), (float(s[_L1]), float(s[_L2])),
+                        (float(d[0]), float(d[1])), tuple(float(v) for v in sd),
                         (float(d_sd[0]), float(d_sd[1])))
 
     def step(self, flows_n_per_s: tuple[float, float], m: Measurement,
@@ -229,7 +258,7 @@ class KalmanEstimator:
             if not valid:
                 return self.estimate
             self.s[:] = (m.pitch_rad, 0.0, m.pitch_rate_radps, m.depth_m, m.tank1_n,
-                         m.tank2_n, 0.0, 0.0, 0.0)
+                         m.tank2_n, 0.0, 0.0, 0.0, 0.0, 0.0)
             var_z, var_theta, var_q, var_level, _ = self.variances
             sd = self._initial_sd.copy()
             sd[[THETA, Q, Z, DW1, DW2]] = np.sqrt(
@@ -252,8 +281,8 @@ class KalmanEstimator:
                 accel = m.heave_accel_mps2 + self.gravity_mps2 * float(np.cos(self.s[THETA]))
                 self._watch(1, self._correct(self.accel_row, accel, var_accel))
             if m.new_level:
-                self._correct(rows[DW1], m.tank1_n, var_level)
-                self._correct(rows[DW2], m.tank2_n, var_level)
+                self._watch(2, self._correct(rows[DW1], m.tank1_n, var_level))
+                self._watch(3, self._correct(rows[DW2], m.tank2_n, var_level))
         return self.estimate
 
     def _correct(self, h: NDArray[np.float64], y: float, variance: float) -> float:
@@ -271,7 +300,10 @@ class KalmanEstimator:
         return float(innovation / np.sqrt(total))
 
     def _watch(self, channel: int, r: float) -> None:
-        """The CUSUM of a channel's innovations (0 depth, 1 accelerometer); on an alarm, a step."""
+        """The CUSUM of a channel's innovations; on an alarm, a step of the state it watches.
+
+        Channels: 0 the depth, 1 the accelerometer (the force), 2 and 3 the tank levels.
+        """
         cusum, since = self._cusum[channel], self._since[channel]
         sums = (cusum[0] + r - 0.5, cusum[1] - r - 0.5)
         for side, value in enumerate(sums):
@@ -281,13 +313,18 @@ class KalmanEstimator:
             else:
                 cusum[side] = value
         side = 0 if cusum[0] >= cusum[1] else 1
-        if cusum[side] < self.jump_thresholds[channel]:
+        threshold, state, variance, restart = self._detectors[channel]
+        if cusum[side] < threshold:
             return
         v = np.zeros(_N)
-        v[_F] = 1.0
+        v[state] = 1.0
         for _ in range(self._k - since[side]):
             v = self.phi @ v
-        self.P += self.jump_variance * np.outer(v, v)
-        self.jumps += 1
-        self._cusum = [[0.0, 0.0], [0.0, 0.0]]
-        self._since = [[self._k, self._k], [self._k, self._k]]
+        self.P += variance * np.outer(v, v)
+        if state == _F:
+            self.jumps += 1
+        else:
+            self.leak_jumps += 1
+        for again in restart:
+            self._cusum[again] = [0.0, 0.0]
+            self._since[again] = [self._k, self._k]

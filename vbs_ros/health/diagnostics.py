@@ -27,6 +27,7 @@ unit. docs/diagnostics.md lists every entry and key.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
@@ -34,11 +35,13 @@ from typing import Any
 
 from vbs_ros.config.schema import VbsConfig
 from vbs_ros.control.directive import Phase
+from vbs_ros.estimation.kalman import Estimate
 from vbs_ros.hydraulics.tank import TankModel
 from vbs_ros.mission.phases import MissionLogic
 from vbs_ros.mission.records import Failsafe
 from vbs_ros.plant.dynamics import PlantModel
 from vbs_ros.plant.integrate import rk4_step_tuple
+from vbs_ros.plant.state import W
 
 __all__ = ['PERIOD_S', 'DriverHealth', 'HealthEntry', 'HealthMonitor', 'Level',
            'LockstepHealth', 'Period', 'SupervisorHealth', 'link_counts']
@@ -55,6 +58,18 @@ UNEXPLAINED_FLOW_WARN_KG_PER_S = 0.005
 #: A vertical force the model does not explain beyond this (N) is a change of the water or
 #: of the load (WARN); a 0.1 % density change is about 3 N on DE1.
 UNEXPLAINED_FORCE_WARN_N = 5.0
+#: On measured data, an estimated figure is beyond its threshold only by this many of its
+#: standard deviations more (on the true state the deviation is 0).
+ESTIMATE_SIGMAS = 3.0
+#: On measured data the unexplained force is the mean of this many periods: the filter's
+#: corrections of w make a 1 s mean wander by several newtons (about 2.5 N s over its length).
+MEASURED_FORCE_PERIODS = 10
+#: On measured data the force threshold (N): the 10 s mean of a healthy DE1 mission reaches
+#: 5.8 N where the pumps run hardest (seeds 1 to 3).
+MEASURED_FORCE_WARN_N = 10.0
+#: On measured data, states are judged once the filter's w is known to this (m/s): before,
+#: its first corrections are no force.
+SETTLED_W_SD_MPS = 0.002
 #: Energy left below this many reserves is low (WARN); at one reserve it is an ERROR.
 BATTERY_WARN_RESERVES = 2.0
 #: A paced simulation slower than this fraction of its real-time factor lags (WARN).
@@ -204,10 +219,13 @@ class SupervisorHealth:
     """The supervisor's entries: tanks, depth sensor, buoyancy, battery, mission.
 
     :meth:`observe` takes every step's state; :meth:`entries` judges what came since the
-    last entries. Water that comes into a tank without its reported flow (a leak) and a
-    heave the plant model does not explain (the water's density or a load changed) are
-    residuals of consecutive valid states: the state the model gives from the one before
-    it, with the tank water that was measured, against the state measured.
+    last entries. A heave the plant model does not explain (the water's density or a load
+    changed) is a residual of consecutive valid states: the state the model gives from the
+    one before it, with the tank water that was measured, against the state measured. On
+    the true state, so is water that comes into a tank without its reported flow (a leak).
+    On measured data (an estimate given to :meth:`observe`) the leak is the filter's own
+    estimate of it, judged against its deviation, and the force the mean of
+    :data:`MEASURED_FORCE_PERIODS` periods from the moment the filter's w is settled.
     """
 
     def __init__(self, config: VbsConfig) -> None:
@@ -227,22 +245,37 @@ class SupervisorHealth:
         self._t = 0.0
         self._valid = True
         self._dropped = False
-        self._force = [0.0, 0]          # sum (N), pairs
+        measured = config.sensors.model != 'ideal'
+        self.force_window_s = (MEASURED_FORCE_PERIODS if measured else 1) * PERIOD_S
+        self._force_periods: deque[tuple[float, float]] = deque(
+            maxlen=MEASURED_FORCE_PERIODS if measured else 1)  # (sum (N), pairs) a period
+        self.force_threshold_n = MEASURED_FORCE_WARN_N if measured else UNEXPLAINED_FORCE_WARN_N
+        self._force = [0.0, 0]          # this period's sum (N), pairs
         self._flows = [0.0, 0.0, 0]     # sums (kg/s), pairs
+        self._leak: tuple[tuple[float, float], tuple[float, float]] | None = None  # kg/s, sd
 
     def observe(self, step: int, x: Sequence[float], sensor_valid: bool, weight_dropped: bool,
-                flows_n_per_s: tuple[float, float] | None) -> None:
+                flows_n_per_s: tuple[float, float] | None,
+                estimate: Estimate | None = None) -> None:
         """Take the state of ``step`` and the flows reported for the step before (N/s).
 
-        ``flows_n_per_s`` is None when the pump report of the step before is not known.
+        ``flows_n_per_s`` is None when the pump report of the step before is not known;
+        ``estimate`` is the filter's of this step on measured data (``x`` its state), None on
+        the true state.
         """
         x = tuple(x)
         t = step * self.step_s
         self._t, self._x, self._valid, self._dropped = t, x, sensor_valid, weight_dropped
+        if estimate is not None:
+            g = self.gravity_mps2
+            (l1, l2), (sd1, sd2) = estimate.leak_n_per_s, estimate.leak_sd_n_per_s
+            self._leak = ((l1 / g, l2 / g), (sd1 / g, sd2 / g))
         if not sensor_valid:
             self._last = None
             return
         self._last_valid_s = t
+        if estimate is not None and estimate.sd[W] > SETTLED_W_SD_MPS:
+            return
         last, self._last = self._last, (step, x)
         if last is None or last[0] != step - 1:
             return
@@ -252,7 +285,7 @@ class SupervisorHealth:
         predicted = rk4_step_tuple(before, u1, u2, dt, self.model)
         self._force[0] += (x[1] - predicted[1]) / dt * self._heave_mass_kg
         self._force[1] += 1
-        if flows_n_per_s is not None:
+        if flows_n_per_s is not None and estimate is None:
             g = self.gravity_mps2
             self._flows[0] += (u1 - flows_n_per_s[0]) / g
             self._flows[1] += (u2 - flows_n_per_s[1]) / g
@@ -260,22 +293,28 @@ class SupervisorHealth:
 
     def entries(self, logic: MissionLogic, energy_wh: float) -> list[HealthEntry]:
         """The entries of what came since the last ones (``energy_wh``: used so far)."""
-        force_sum, pairs = self._force
-        force = force_sum / pairs if pairs else math.nan
-        f1, f2, flow_pairs = self._flows
-        unexplained = (f1 / flow_pairs, f2 / flow_pairs) if flow_pairs else (math.nan,) * 2
+        self._force_periods.append((self._force[0], self._force[1]))
+        pairs = sum(n for _, n in self._force_periods)
+        force = sum(f for f, _ in self._force_periods) / pairs if pairs else math.nan
+        if self._leak is not None:
+            unexplained, deviation = self._leak
+        else:
+            f1, f2, flow_pairs = self._flows
+            unexplained = (f1 / flow_pairs, f2 / flow_pairs) if flow_pairs else (math.nan,) * 2
+            deviation = (0.0, 0.0)
         self._force, self._flows = [0.0, 0], [0.0, 0.0, 0]
-        tanks = [self._tank(i, unexplained[i]) for i in (0, 1)]
+        tanks = [self._tank(i, unexplained[i], deviation[i]) for i in (0, 1)]
         return [*tanks, self._sensor(), self._buoyancy(force), self._battery(energy_wh),
                 self._mission(logic)]
 
-    def _tank(self, i: int, unexplained_kg_per_s: float) -> HealthEntry:
+    def _tank(self, i: int, unexplained_kg_per_s: float, sd_kg_per_s: float) -> HealthEntry:
         dw = self._x[4 + i]
         fill = self.tank.fill_fraction(dw)
         low, high = self.fill_limits
         if fill < low - NEAR_LIMIT_FILL or fill > high + NEAR_LIMIT_FILL:
             level, message = Level.ERROR, f'fill {fill:.3f} beyond its limits [{low:g}, {high:g}]'
-        elif abs(unexplained_kg_per_s) > UNEXPLAINED_FLOW_WARN_KG_PER_S:
+        elif abs(unexplained_kg_per_s) > (UNEXPLAINED_FLOW_WARN_KG_PER_S
+                                          + ESTIMATE_SIGMAS * sd_kg_per_s):
             how = 'enters' if unexplained_kg_per_s > 0 else 'leaves'
             level = Level.WARN
             message = (f'water {how} without the pump: {abs(unexplained_kg_per_s):.3f} kg/s '
@@ -286,7 +325,8 @@ class SupervisorHealth:
             level, message = Level.OK, f'fill {fill:.3f}'
         return _entry(f'vbs/tank{i + 1}', f'tank{i + 1}', level, message,
                       water_kg=self.tank.water_mass_kg(dw), fill=fill, fill_min=low,
-                      fill_max=high, unexplained_flow_kg_per_s=unexplained_kg_per_s)
+                      fill_max=high, unexplained_flow_kg_per_s=unexplained_kg_per_s,
+                      unexplained_flow_sd_kg_per_s=sd_kg_per_s)
 
     def _sensor(self) -> HealthEntry:
         age = self._t - self._last_valid_s
@@ -308,14 +348,16 @@ class SupervisorHealth:
             level, message = Level.WARN, 'drop weight released: the model no longer applies'
         elif math.isnan(force_n):
             level, message = Level.STALE, 'no consecutive valid states to judge'
-        elif abs(force_n) > UNEXPLAINED_FORCE_WARN_N:
+        elif abs(force_n) > self.force_threshold_n:
             level = Level.WARN
             message = (f'{abs(force_n):.1f} N {"down" if force_n > 0 else "up"} that the model '
                        'does not explain (water density or a load changed)')
         else:
             level, message = Level.OK, 'as the model gives'
         return _entry('vbs/buoyancy', 'vehicle', level, message, unexplained_force_n=force_n,
-                      threshold_n=UNEXPLAINED_FORCE_WARN_N, weight_dropped=self._dropped)
+                      threshold_n=self.force_threshold_n,
+                      window_s=self.force_window_s,
+                      weight_dropped=self._dropped)
 
     def _battery(self, used_wh: float) -> HealthEntry:
         left = self.battery_wh - used_wh
@@ -396,9 +438,10 @@ class HealthMonitor:
 
     def supervise(self, step: int, x: Sequence[float], sensor_valid: bool,
                   weight_dropped: bool, flows_n_per_s: tuple[float, float] | None,
-                  logic: MissionLogic, energy_wh: float) -> None:
+                  logic: MissionLogic, energy_wh: float,
+                  estimate: Estimate | None = None) -> None:
         """The supervisor's part of ``step`` (after the mission logic's step)."""
-        self.supervisor.observe(step, x, sensor_valid, weight_dropped, flows_n_per_s)
+        self.supervisor.observe(step, x, sensor_valid, weight_dropped, flows_n_per_s, estimate)
         if self.period.due(step):
             self.history.append((step * self.step_s,
                                  self.supervisor.entries(logic, energy_wh)))

@@ -216,6 +216,7 @@ def estimate_from_msg(msg: StateEstimate, limits: MessageLimits) -> tuple[StateS
     estimate = Estimate(x, _finite('force_n', msg.force_n, -big, big),
                         _finite('moment_n_m', msg.moment_n_m, -big, big),
                         _finite('accel_bias_mps2', msg.accel_bias_mps2, -big, big),
+                        _pair('leak_n_per_s', msg.leak_n_per_s, -big, big),
                         _pair('disturbance_n', msg.disturbance_n, -big, big), sd,
                         _pair('disturbance_sd_n', msg.disturbance_sd_n, 0.0, big))
     sample = StateSample(int(msg.step), x, bool(msg.sensor_valid), bool(msg.weight_dropped),
@@ -299,7 +300,8 @@ def estimate_msg(step: int, stamp: Time, estimate: Estimate, measurement: Measur
     msg = StateEstimate(step=step, theta_rad=theta, w_mps=w, q_radps=q, z_m=z, dw1_n=dw1,
                         dw2_n=dw2, force_n=estimate.force_n, moment_n_m=estimate.moment_n_m,
                         accel_bias_mps2=estimate.accel_bias_mps2,
-                        sd=list(estimate.sd), disturbance_n=list(estimate.disturbance_n),
+                        leak_n_per_s=list(estimate.leak_n_per_s), sd=list(estimate.sd),
+                        disturbance_n=list(estimate.disturbance_n),
                         disturbance_sd_n=list(estimate.disturbance_sd_n),
                         depth_meas_m=measurement.depth_m, pitch_meas_rad=measurement.pitch_rad,
                         pitch_rate_meas_radps=measurement.pitch_rate_radps,

@@ -260,7 +260,7 @@ class SupervisorNode(Node):
         flows = report.flows_n_per_s if report is not None and \
             report.step == state.step - 1 else None
         self.health.observe(state.step, state.x, state.sensor_valid, state.weight_dropped,
-                            flows)
+                            flows, self.sensing.last)
         if self.health_period.due(state.step):
             entries = self.health.entries(self.logic, self.energy_j / J_PER_WH)
             self.publishers_.publish('/diagnostics', diagnostics_msg(state.stamp, entries))

@@ -175,11 +175,12 @@ def run_offline(config: VbsConfig, *, target_depth_m: float | None = None,
         if sensing.last is not None and sensing.measurement is not None:
             est = sensing.last
             estimates.append((t, *sensing.measurement[:6], *est.x, est.force_n,
-                              est.moment_n_m, est.accel_bias_mps2, *est.sd))
+                              est.moment_n_m, est.accel_bias_mps2, *est.leak_n_per_s,
+                              *est.sd))
         directive = logic.step(t, observe(seen, valid, feedback, sim.weight_dropped))
         if health is not None:
             health.supervise(k, seen, valid, sim.weight_dropped, flows, logic,
-                             feedback.energy_wh)
+                             feedback.energy_wh, sensing.last)
         demand = controller.update(t, seen, directive, valid,
                                    None if sensing.last is None else sensing.last.for_trim())
         r1, r2 = driver.step(t, demand, DriverConditions(x[3], x[4], x[5]))
