@@ -92,3 +92,21 @@ def test_bad_bags_are_refused_with_the_reason(tmp_path):
         topic_counts(garbage)
     with pytest.raises(BagError, match='exists already'):
         BagWriter(garbage, {'/a': FLOAT64})
+
+
+def test_an_estimate_from_before_the_leak_states_reads_with_nan_for_them():
+    from types import SimpleNamespace
+
+    from vbs_ros.bag.analysis import _estimation_row
+    from vbs_ros.estimation.columns import ESTIMATION_COLUMNS
+
+    old = SimpleNamespace(step=3, depth_meas_m=1.0, pitch_meas_rad=0.0,
+                          pitch_rate_meas_radps=0.0, tank_meas_n=(0.5, -0.5),
+                          heave_accel_meas_mps2=-9.81, theta_rad=0.0, w_mps=0.1, q_radps=0.0,
+                          z_m=1.0, dw1_n=0.5, dw2_n=-0.5, force_n=2.0, moment_n_m=0.0,
+                          accel_bias_mps2=0.01, sd=tuple(float(i) for i in range(9)))
+    row = dict(zip(ESTIMATION_COLUMNS, _estimation_row(old, 0.1), strict=True))
+    assert row['t_s'] == pytest.approx(0.3) and row['force_est'] == 2.0
+    assert row['accel_bias_sd'] == 8.0
+    for name in ('leak1_est', 'leak2_est', 'leak1_sd', 'leak2_sd'):
+        assert row[name] != row[name], name  # NaN

@@ -28,6 +28,7 @@ from vbs_ros.config import VbsConfig
 from vbs_ros.config.loader import config_from_yaml
 from vbs_ros.errors import BagError
 from vbs_ros.estimation.columns import estimation_columns
+from vbs_ros.estimation.kalman import STATES
 from vbs_ros.mission.metrics import run_summary
 from vbs_ros.mission.trajectory import DirectiveLog, StepAssembler
 
@@ -134,11 +135,16 @@ def read_mission(path: str | Path, *, allow_damaged: bool = False) -> BagMission
 
 
 def _estimation_row(msg: Any, step_s: float) -> tuple[float, ...]:
-    """A StateEstimate as a row of :data:`~vbs_ros.estimation.columns.ESTIMATION_COLUMNS`."""
+    """A StateEstimate as a row of :data:`~vbs_ros.estimation.columns.ESTIMATION_COLUMNS`.
+
+    A bag from before the filter had its leak states gives NaN for them.
+    """
+    leak = getattr(msg, 'leak_n_per_s', (math.nan, math.nan))
+    sd = (*msg.sd, *(math.nan,) * (len(STATES) - len(msg.sd)))
     return (msg.step * step_s, msg.depth_meas_m, msg.pitch_meas_rad, msg.pitch_rate_meas_radps,
             *msg.tank_meas_n, msg.heave_accel_meas_mps2, msg.theta_rad, msg.w_mps, msg.q_radps,
             msg.z_m, msg.dw1_n, msg.dw2_n, msg.force_n, msg.moment_n_m, msg.accel_bias_mps2,
-            *msg.leak_n_per_s, *msg.sd)
+            *leak, *sd)
 
 
 def bag_damage(path: str | Path) -> BagDamage:
