@@ -3,14 +3,15 @@
 
 :func:`measure_floor_step_us` builds the system's graph with nothing in it but the contract:
 one node per node of the system, each publishing the topics of one step that
-:data:`~vbs_ros.nodes.topics.TOPICS` gives it (:data:`STEP_TOPICS`: all but the 1 Hz health
-and those of realistic sensors: the floor is an ideal step's),
-with their types and QoS (:func:`~vbs_ros.nodes.topics.qos_for`), and subscribing
-to the topics :data:`~vbs_ros.nodes.topics.SUBSCRIPTIONS` gives it, plus the harness's
-collector on the lockstep topics; all on the events executor, in one process, as the
-in-process harness runs. Every message is built once, with realistic content (two elements
-in each array, short strings), and the callbacks only pass them on along the lockstep chain
-state -> supervisor -> directive -> controller -> demand -> driver -> report -> sim. With
+:data:`~vbs_ros.nodes.topics.TOPICS` gives it (:func:`step_topics`: all but the 1 Hz health,
+and but those of realistic sensors for an ideal step), with their types and QoS
+(:func:`~vbs_ros.nodes.topics.qos_for`), and subscribing to the topics
+:data:`~vbs_ros.nodes.topics.SUBSCRIPTIONS` gives it, plus the harness's collector on the
+lockstep topics; all on the events executor, in one process, as the in-process harness runs.
+Every message is built once, with realistic content (two elements in each array, short
+strings), and the callbacks only pass them on along the lockstep chain
+state -> supervisor -> directive -> controller -> demand -> driver -> report -> sim (with
+realistic sensors: readings -> supervisor -> estimate and directive -> controller). With
 ``recording``, one more node holds a raw subscription on every topic that keeps the bytes,
 as the recorder does before it writes them.
 
@@ -33,17 +34,34 @@ from rosidl_parser.definition import AbstractString, Array, BasicType, Namespace
 from vbs_ros.harness.collector import LOCKSTEP_TOPICS
 from vbs_ros.nodes.messages import message_class
 from vbs_ros.nodes.runner import make_executor, spin_until
-from vbs_ros.nodes.topics import REALISTIC_ONLY, SUBSCRIPTIONS, TOPICS, qos_for, subscribe
+from vbs_ros.nodes.topics import (
+    REALISTIC_ONLY,
+    SUBSCRIPTIONS,
+    TOPICS,
+    Topic,
+    qos_for,
+    subscribe,
+)
 
-__all__ = ['FloorResult', 'LOCKSTEP_TRIGGERS', 'measure_floor_step_us']
+__all__ = ['FloorResult', 'LOCKSTEP_TRIGGERS', 'measure_floor_step_us', 'step_topics']
 
-#: The lockstep chain: a node publishes its step once it has the messages of that step on
-#: these topics (the sim starts each step from the driver's report of the one before).
-LOCKSTEP_TRIGGERS: dict[str, tuple[str, ...]] = {
-    'sim_node': ('/vbs/pump_report',),
-    'supervisor_node': ('/vbs/state',),
-    'controller_node': ('/vbs/state', '/vbs/mission/directive'),
-    'pump_driver_node': ('/vbs/state', '/vbs/pump_demand'),
+#: The lockstep chain of each sensor model: a node publishes its step once it has the
+#: messages of that step on these topics (the sim starts each step from the driver's report
+#: of the one before; on measured data the supervisor estimates from the readings, and the
+#: controller acts on its estimate).
+LOCKSTEP_TRIGGERS: dict[str, dict[str, tuple[str, ...]]] = {
+    'ideal': {
+        'sim_node': ('/vbs/pump_report',),
+        'supervisor_node': ('/vbs/state',),
+        'controller_node': ('/vbs/state', '/vbs/mission/directive'),
+        'pump_driver_node': ('/vbs/state', '/vbs/pump_demand'),
+    },
+    'realistic': {
+        'sim_node': ('/vbs/pump_report',),
+        'supervisor_node': ('/vbs/sensors',),
+        'controller_node': ('/vbs/estimate', '/vbs/mission/directive'),
+        'pump_driver_node': ('/vbs/state', '/vbs/pump_demand'),
+    },
 }
 
 #: The node name of the harness's collector in the floor's graph.
@@ -51,8 +69,12 @@ COLLECTOR = 'collector'
 #: Topics that are not part of a step: the health, published at 1 Hz of sim time (three
 #: messages in ten steps, next to the 210 of the lockstep).
 NOT_PER_STEP = frozenset({'/diagnostics'})
-#: The contract topics of one step, which the floor publishes.
-STEP_TOPICS = tuple(t for t in TOPICS if t.name not in NOT_PER_STEP | REALISTIC_ONLY)
+
+
+def step_topics(sensors_model: str) -> tuple[Topic, ...]:
+    """The contract topics of one step with ``sensors_model`` sensors: what the floor publishes."""
+    left_out = NOT_PER_STEP | (REALISTIC_ONLY if sensors_model == 'ideal' else frozenset())
+    return tuple(t for t in TOPICS if t.name not in left_out)
 
 
 @dataclass(frozen=True)
@@ -99,9 +121,10 @@ def _value(slot: BasicType) -> Any:
 class _FloorNode:
     """One node of the floor: its publishers, its pre-built messages, its step trigger."""
 
-    def __init__(self, node: Node, owner: str, on_step: Callable[[], None]) -> None:
+    def __init__(self, node: Node, owner: str, on_step: Callable[[], None],
+                 sensors_model: str) -> None:
         self.node = node
-        topics = [t for t in STEP_TOPICS if t.published_by(owner)]
+        topics = [t for t in step_topics(sensors_model) if t.published_by(owner)]
         self.publishers = {t.name: node.create_publisher(message_class(t.msgtype), t.name,
                                                          qos_for(t)) for t in topics}
         self.messages = {t.name: _filled(message_class(t.msgtype)()) for t in topics}
@@ -112,7 +135,7 @@ class _FloorNode:
         self.per_step += [t.name for t in topics if t.name in LOCKSTEP_TOPICS.values()]
         self.published = dict.fromkeys(self.publishers, 0)
         self._on_step = on_step
-        self._triggers = LOCKSTEP_TRIGGERS.get(owner, ())
+        self._triggers = LOCKSTEP_TRIGGERS[sensors_model].get(owner, ())
         self._waiting = len(self._triggers)
         for topic in SUBSCRIPTIONS.get(owner, ()):
             subscribe(node, topic, self._take if topic in self._triggers else _ignore)
@@ -140,7 +163,8 @@ def _ignore(_: object) -> None:
 
 
 def measure_floor_step_us(steps: int = 2000, recording: bool = False,
-                          executor_kind: str | None = None) -> FloorResult:
+                          executor_kind: str | None = None,
+                          sensors_model: str = 'ideal') -> FloorResult:
     """Wall time of one lockstep step of the contract with no work in the nodes.
 
     Parameters
@@ -151,7 +175,12 @@ def measure_floor_step_us(steps: int = 2000, recording: bool = False,
         Add a raw subscription on every topic that keeps the bytes (the recorder).
     executor_kind : str, optional
         As :func:`~vbs_ros.nodes.runner.make_executor` (the system's default if None).
+    sensors_model : str
+        ``sensors.model`` of the system the floor is for: 'ideal' or 'realistic'.
     """
+    if sensors_model not in LOCKSTEP_TRIGGERS:
+        msg = f'no lockstep chain for sensors.model {sensors_model!r}'
+        raise ValueError(msg)
     context = Context()
     rclpy.init(context=context)
     executor = make_executor(context, executor_kind)
@@ -168,7 +197,7 @@ def measure_floor_step_us(steps: int = 2000, recording: bool = False,
             on_step = sim_step if owner == 'sim_node' else (
                 lambda owner=owner: nodes[owner].publish_step())
             node = rclpy.create_node(f'vbs_floor_{owner}', context=context)
-            nodes[owner] = _FloorNode(node, owner, on_step)
+            nodes[owner] = _FloorNode(node, owner, on_step, sensors_model)
         collector = rclpy.create_node(f'vbs_floor_{COLLECTOR}', context=context)
         for topic in LOCKSTEP_TOPICS.values():
             subscribe(collector, topic, _ignore)
@@ -176,7 +205,7 @@ def measure_floor_step_us(steps: int = 2000, recording: bool = False,
         recorded: dict[str, list[bytes]] = {}
         if recording:
             recorder = rclpy.create_node('vbs_floor_recorder', context=context)
-            for topic in STEP_TOPICS:
+            for topic in step_topics(sensors_model):
                 kept = recorded.setdefault(topic.name, [])
                 subscribe(recorder, topic.name, kept.append, raw=True)
             graph.append(recorder)

@@ -120,7 +120,9 @@ def _ros_figures(config, compression: str | None, foxglove: bool,
                 if suffix in ('', recorded[0]):  # the floor alternates with the system
                     key = '_recording' if suffix else ''
                     sys.stderr.write(f'bench: the contract floor{key.replace("_", " ")}\n')
-                    floor = measure_floor_step_us(FLOOR_STEPS, recording=bool(suffix)).step_us
+                    floor = measure_floor_step_us(
+                        FLOOR_STEPS, recording=bool(suffix),
+                        sensors_model=config.sensors.model).step_us
                     figures[f'floor_step_us{key}'] = min(
                         floor, figures.get(f'floor_step_us{key}', floor))
     sys.stderr.write('bench: bare rclpy ping-pong\n')
