@@ -22,7 +22,8 @@ run = json.loads((out / 'summary.json').read_text())
 bag = json.loads((out / 'analysis.json').read_text())
 recorded = sum(run['messages_recorded'].values())
 published = sum(run['messages_published'].values())
-print(f"\nDE1 mission, {run['controller'].upper()}, target {run['target_depth_m']:g} m:"
+print(f"\nDE1 mission, {run['controller'].upper()} on {run['sensors']} sensors,"
+      f" target {run['target_depth_m']:g} m:"
       f" {'completed' if run['completed'] else 'NOT completed'} ({run['final_phase']})")
 rows = [('max depth', run['max_depth_m'], 'm'), ('overshoot', run['overshoot_m'], 'm'),
         ('steady-state error', run['steady_state_error_m'], 'm'),
@@ -40,6 +41,7 @@ same = all(bag[k] == run[k] for k in ('max_depth_m', 'overshoot_m', 'steady_stat
 print(f'  recorded {recorded} of {published} messages published; the analysis of the bag '
       f"{'gives the same figures' if same else 'DIFFERS from the run'}")
 print(f"\n  bag:      {run['bag']}")
-print(f'  figures:  {out}/mission.png, {out}/pumps.png (from the bag: {out}/analysis/)')
+figures = ', '.join(str(p) for p in sorted(out.glob('*.png')))
+print(f'  figures:  {figures} (from the bag: {out}/analysis/)')
 print(f'  data:     {out}/summary.json, {out}/analysis.json, {out}/trajectory.csv')
 PY

@@ -194,6 +194,7 @@ def run_summary(trajectory: Mapping[str, np.ndarray], config: VbsConfig, target_
         summary['real_time_factor'] = (summary['sim_time_s'] / wall_time_s if wall_time_s > 0.0
                                        else math.inf)
     summary['controller'] = config.controller.kind
+    summary['sensors'] = config.sensors.model
     summary['completed'] = completed
     summary['reason'] = reason
     summary['failsafe'] = failsafe
