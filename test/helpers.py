@@ -15,6 +15,12 @@ from mcap.reader import make_reader
 
 from vbs_ros.drivers.base import DriverConditions
 
+#: Pins a run to ideal sensors (the controller and the supervisor on the true state), whatever
+#: the default of ``sensors.model``: for the tests whose figures are those of the true state (the
+#: paper's, docs/control.md's). ``config.replace(**IDEAL_SENSORS)``, ``load_config(path,
+#: IDEAL_SENSORS)``.
+IDEAL_SENSORS = {'sensors.model': 'ideal'}
+
 #: Where `make node-tools` puts @mcap/core (the MCAP reader in another language).
 NODE_MODULES = Path(__file__).resolve().parents[1] / 'build' / 'node' / 'node_modules'
 MCAP_JS = Path(__file__).parent / 'bag' / 'mcap_count.mjs'

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import IDEAL_SENSORS
 
 from vbs_ros.config import load_config
 from vbs_ros.faults import (
@@ -27,6 +28,8 @@ from vbs_ros.sim.offline import run_offline
 CONFIG = load_config(Path(__file__).resolve().parents[2] / 'config' / 'de1.yaml')
 #: The vehicle without its drop weight: what the pumps alone can do.
 NO_WEIGHT = CONFIG.replace(**{'drop_weight.mass_kg': 0.0})
+#: The same on ideal sensors: the water a tank is left with is the true state's to 0.01 N.
+NO_WEIGHT_IDEAL = NO_WEIGHT.replace(**IDEAL_SENSORS)
 NOMINAL: dict[str, object] = {}
 
 
@@ -81,7 +84,7 @@ def test_a_pump_lost_while_sinking_surfaces_in_an_emergency_on_the_other():
 def test_a_pump_lost_with_both_tanks_full_cannot_surface_on_the_pumps():
     # Physics: the lost tank stays full (+49.05 N), the other can give -49.05 N; nothing is
     # left to rise with, and the 60 deg nose-down pitch and the surge carry the vehicle down.
-    run = fly([PumpStuck(100.0, 1)], config=NO_WEIGHT, max_duration_s=1000.0)
+    run = fly([PumpStuck(100.0, 1)], config=NO_WEIGHT_IDEAL, max_duration_s=1000.0)
     s = run.summary
     assert s['failsafe'] == 'driver_fault' and not s['surfaced']
     assert s['final_phase'] == 'EMERGENCY_SURFACE'
@@ -99,7 +102,7 @@ def test_stuck_valves_in_the_hover_surface_in_an_emergency():
 
 
 def test_valves_stuck_shut_on_a_full_tank_cannot_surface_on_the_pumps():
-    run = fly([ValveStuck(100.0, 1)], config=NO_WEIGHT, max_duration_s=800.0)
+    run = fly([ValveStuck(100.0, 1)], config=NO_WEIGHT_IDEAL, max_duration_s=800.0)
     s = run.summary
     assert s['failsafe'] == 'driver_fault' and not s['surfaced']
     assert 'tank 1 valves stuck in closed' in s['reason']

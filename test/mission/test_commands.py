@@ -46,6 +46,7 @@ def test_lqr_design_examples_each_have_their_own_stable_gains(capsys, model):
 
 def test_mission_offline_json_and_outputs(capsys, tmp_path):
     out = run_json(capsys, ['mission', '--offline', '--config', str(CONFIG / 'de1.yaml'),
+                            '--set', 'sensors.model=ideal',
                             '--target-depth-m', '40', '--hover-s', '60', '--json',
                             '--out', str(tmp_path)])
     assert list(out)[:len(STABLE_KEYS)] == list(STABLE_KEYS)

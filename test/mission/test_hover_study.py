@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """The disturbance study: the default controller's hover goals, in the design world and off it.
 
+The goals are docs/control.md's, on the true state: the study flies on ideal sensors.
+
 DE1, 300 m, 1800 s of hover, a step at 1200 s. The missions of the default kind fly once for
 the module, on two processes (about half a minute).
 """
@@ -11,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import IDEAL_SENSORS
 
 from vbs_ros.config import VbsConfig
 from vbs_ros.studies.hover_study import (
@@ -29,7 +32,7 @@ GOALS = {'+10 N': (0.10, 30.0, 1.7), '-10 N': (0.10, 30.0, 1.7), '+30 N': (0.70,
 
 @pytest.fixture(scope='module')
 def rows():
-    config = VbsConfig()
+    config = VbsConfig().replace(**IDEAL_SENSORS)  # the goals are docs/control.md's, ideal
     assert config.controller.kind == 'trim'
     return hover_disturbance_study(config, kinds=('trim',), processes=2)
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import assert_control_limits, assert_pump_commands_feasible
+from helpers import IDEAL_SENSORS, assert_control_limits, assert_pump_commands_feasible
 
 from vbs_ros.bench.offline import offline_mission_benchmark
 from vbs_ros.config import load_config
@@ -15,14 +15,18 @@ from vbs_ros.errors import MissionRefused
 from vbs_ros.sim.offline import run_offline
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
-RUNS: dict[str, object] = {}
+RUNS: dict[tuple[str, bool], object] = {}
 
 
-def flown(name):
-    """Each design example's nominal mission, flown once for all the tests that read it."""
-    if name not in RUNS:
-        RUNS[name] = run_offline(load_config(CONFIG / f'{name}.yaml'))
-    return RUNS[name]
+def flown(name, ideal_sensors=False):
+    """Each design example's nominal mission, flown once for all the tests that read it.
+
+    On the default sensors, or on ideal ones (``ideal_sensors``) for a figure of the true state.
+    """
+    if (name, ideal_sensors) not in RUNS:
+        RUNS[name, ideal_sensors] = run_offline(
+            load_config(CONFIG / f'{name}.yaml', IDEAL_SENSORS if ideal_sensors else None))
+    return RUNS[name, ideal_sensors]
 
 
 @pytest.mark.parametrize('name', ['de1', 'de2', 'de3'])
@@ -38,7 +42,7 @@ def test_nominal_mission_meets_the_acceptance_figures(name):
 
 
 def test_hover_lasts_the_requested_time_from_when_the_target_is_held():
-    s = flown('de1').summary
+    s = flown('de1', ideal_sensors=True).summary  # the hover is timed on the true depth
     hover = next(p['t_start_s'] for p in s['phases'] if p['phase'] == 'SURFACE')
     assert hover - s['time_to_target_s'] == pytest.approx(600.0, abs=0.11)
 
@@ -68,7 +72,7 @@ def test_the_run_is_deterministic():
     {'environment.water_density_kg_m3': 1025.0 * 1.01},
     {'environment.water_density_kg_m3': 1025.0 * 0.99}])
 def test_lqi_holds_the_target_under_steady_disturbances(world):
-    config = load_config(CONFIG / 'de1.yaml', ['controller.kind=lqi'])
+    config = load_config(CONFIG / 'de1.yaml', {**IDEAL_SENSORS, 'controller.kind': 'lqi'})
     run = run_offline(config, world=config.replace(**world), hover_duration_s=1200.0)
     assert run.summary['completed']
     assert run.summary['steady_state_error_m'] <= 0.3
@@ -78,9 +82,9 @@ def test_plain_lqr_settles_metres_off_under_a_steady_force():
     # 26 m below a target at the rating is beyond the depth failsafe (rating + 15 m) and the
     # drop weight's depth switch (425 m): the point here is the offset, so both are moved out
     # of the way.
-    config = load_config(CONFIG / 'de1.yaml', ['controller.kind=lqr',
-                                               'mission.depth_margin_m=100',
-                                               'drop_weight.release_depth_m=600'])
+    config = load_config(CONFIG / 'de1.yaml', {**IDEAL_SENSORS, 'controller.kind': 'lqr',
+                                               'mission.depth_margin_m': 100,
+                                               'drop_weight.release_depth_m': 600})
     run = run_offline(config, world=config.replace(**{'environment.external_force_n': 10.0}),
                       hover_duration_s=1200.0)
     assert run.summary['failsafe'] == ''

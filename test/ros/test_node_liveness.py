@@ -49,8 +49,10 @@ def add(executor, node):
 
 def test_the_supervisor_surfaces_and_says_so_when_the_driver_stops_answering(ros_context,
                                                                             executor):
+    # The talker plays sim_node with /vbs/state, the input of the supervisor on ideal sensors.
     supervisor = add(executor, SupervisorNode(context=ros_context, parameter_overrides=[
-        Parameter('mission.node_timeout_s', value=0.5)]))
+        Parameter('mission.node_timeout_s', value=0.5),
+        Parameter('sensors.model', value='ideal')]))
     talker = add(executor, rclpy.create_node('talker', context=ros_context))
     state_pub = talker.create_publisher(VehicleState, '/vbs/state', 10)
     demand_pub = talker.create_publisher(PumpDemand, '/vbs/pump_demand', 10)

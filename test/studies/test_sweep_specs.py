@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import IDEAL_SENSORS
 
 from vbs_ros.config import VbsConfig
 from vbs_ros.studies.robustness import STUDY_SPECS, study_spec_file, weight_study
@@ -53,7 +54,7 @@ def test_cases_and_factors(tmp_path: Path) -> None:
 
 def test_the_weight_study_gives_the_table_6_figures_of_vbs_robustness() -> None:
     assert set(STUDY_SPECS) == {'weights', 'disturbances', 'monte_carlo'}
-    rows = weight_study(VbsConfig(), processes=2)
+    rows = weight_study(VbsConfig().replace(**IDEAL_SENSORS), processes=2)  # the paper's
     assert [(r['case'], r['kind']) for r in rows] == [
         (case, kind) for kind in ('lqr', 'lqi')
         for case in ('Eq. 34', 'Q x 1.25', 'Q x 1.5', 'R x 1.25', 'R x 1.5')]
