@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import IDEAL_SENSORS
 from scipy.linalg import expm
 
 from vbs_ros.config import VbsConfig
@@ -17,7 +18,7 @@ from vbs_ros.faults import ExternalForce
 from vbs_ros.sim.offline import run_offline
 from vbs_ros.sim.step import StateSensing
 
-IDEAL = VbsConfig()
+IDEAL = VbsConfig().replace(**IDEAL_SENSORS)
 REALISTIC = IDEAL.replace(**{'sensors.model': 'realistic'})
 #: A short dive: 50 m, hover from about 82 s (within 0.5 m from about 200 s) to 498 s.
 DIVE = {'target_depth_m': 50.0, 'hover_duration_s': 300.0}
