@@ -257,7 +257,7 @@ class SensorParams:
     with their sources.
     """
 
-    model: str = param('ideal', '-', 'ideal: the controller and the supervisor get the true '
+    model: str = param('realistic', '-', 'ideal: the controller and the supervisor get the true '
                        'state; realistic: the estimate of the Kalman filter from the sensors '
                        'below', choices=('ideal', 'realistic'))
     seed: int = param(1, '-', 'Seed of the sensor noise (a run is deterministic)', minimum=0,

@@ -72,13 +72,16 @@ if TYPE_CHECKING:
     from vbs_ros.estimation.sensors import Measurement, SensorSuite
     from vbs_ros.plant.linear import LinearModel
 
-__all__ = ['STATES', 'Estimate', 'KalmanEstimator', 'discretise']
+__all__ = ['SETTLED_W_SD_MPS', 'STATES', 'Estimate', 'KalmanEstimator', 'discretise']
 
 #: The filter's states, in order.
 STATES = ('theta', 'w', 'q', 'z', 'dw1', 'dw2', 'force', 'moment', 'accel_bias', 'leak1',
           'leak2')
 _F, _M, _B, _L1, _L2 = 6, 7, 8, 9, 10
 _N = len(STATES)
+#: The filter has settled from its first readings once its w is known to this (m/s): 5 to 7 s
+#: into a DE1 dive. Before, its force and w are its start, not the vehicle's.
+SETTLED_W_SD_MPS = 0.002
 
 
 class Estimate(NamedTuple):

@@ -35,7 +35,7 @@ from typing import Any
 
 from vbs_ros.config.schema import VbsConfig
 from vbs_ros.control.directive import Phase
-from vbs_ros.estimation.kalman import Estimate
+from vbs_ros.estimation.kalman import SETTLED_W_SD_MPS, Estimate
 from vbs_ros.hydraulics.tank import TankModel
 from vbs_ros.mission.phases import MissionLogic
 from vbs_ros.mission.records import Failsafe
@@ -67,9 +67,6 @@ MEASURED_FORCE_PERIODS = 10
 #: On measured data the force threshold (N): the 10 s mean of a healthy DE1 mission reaches
 #: 5.8 N where the pumps run hardest (seeds 1 to 3).
 MEASURED_FORCE_WARN_N = 10.0
-#: On measured data, states are judged once the filter's w is known to this (m/s): before,
-#: its first corrections are no force.
-SETTLED_W_SD_MPS = 0.002
 #: Energy left below this many reserves is low (WARN); at one reserve it is an ERROR.
 BATTERY_WARN_RESERVES = 2.0
 #: A paced simulation slower than this fraction of its real-time factor lags (WARN).

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from vbs_ros.estimation.kalman import SETTLED_W_SD_MPS
 from vbs_ros.mission.metrics import TRAJECTORY_COLUMNS, phase_starts
 
 __all__ = ['write_trajectory_csv', 'plot_mission', 'plot_pumps', 'plot_estimate',
@@ -188,6 +189,16 @@ def plot_estimate(trajectory: Mapping[str, np.ndarray], estimation: Mapping[str,
     axes[4].fill_between(t, force - 2.0 * force_sd, force + 2.0 * force_sd, color='C3',
                          alpha=0.2, lw=0, label='+-2 sd')
     axes[4].plot(t, force, color='C3', lw=0.9, label='estimate')
+    settled = w_sd <= SETTLED_W_SD_MPS
+    if settled.any() and not settled.all():
+        # The filter's start (hundreds of newtons for a few seconds) would hide the rest.
+        low = np.min(force[settled] - 2.0 * force_sd[settled])
+        high = np.max(force[settled] + 2.0 * force_sd[settled])
+        margin = 0.1 * max(high - low, 1.0)
+        axes[4].set_ylim(low - margin, high + margin)
+        axes[4].text(0.01, 0.04, f'the filter\'s start (to {t[np.argmax(settled)]:.0f} s) is '
+                     'off scale',
+                     transform=axes[4].transAxes, fontsize='small', color='0.4')
     axes[4].set_ylabel('disturbance force (N, down)')
     axes[4].set_xlabel('time (s)')
     for ax, letter in zip(axes, 'abcde'):
