@@ -9,6 +9,7 @@ and ``VBS_EXECUTOR=single`` selects the standard one.
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import signal
 import sys
@@ -89,8 +90,9 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
     ``fatal(node)``, when given, says why a node that was created cannot run ('' if it
     can): the executable then ends at once with exit code 2, as it does when creating the
     node raises a :class:`~vbs_ros.errors.VbsError` (a bad parameter file, say). Once a
-    signal has come, the process ends within ``stop_limit_s`` (exit code 1 if it had to be
-    cut short; None: no limit, for a node whose teardown must finish, the recorder's bag).
+    signal has come, the process ends within ``stop_limit_s`` (rounded up to a second; cut
+    short, it ends by SIGALRM; None: no limit, for a node whose teardown must finish, the
+    recorder's bag).
     """
     _die_with_parent()
     stop = threading.Event()
@@ -98,9 +100,10 @@ def spin_node(factory: Callable[[], Node], args: list[str] | None = None,
 
     def on_signal(*_: Any) -> None:
         if stop_limit_s is not None and not stop.is_set():
-            limit = threading.Timer(stop_limit_s, os._exit, (1,))
-            limit.daemon = True  # a node that ends in time does not wait for it
-            limit.start()
+            # The kernel's alarm, not a Python timer: a teardown stuck in a call that holds
+            # the interpreter (a DDS write with its readers gone) would stop a timer too.
+            signal.signal(signal.SIGALRM, signal.SIG_DFL)
+            signal.alarm(math.ceil(stop_limit_s))
         stop.set()
 
     for sig in (signal.SIGINT, signal.SIGTERM):
