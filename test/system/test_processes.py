@@ -26,7 +26,9 @@ NODES = ('sim_node', 'controller_node', 'pump_driver_node', 'supervisor_node')
 def test_a_plain_client_starts_a_dive_on_a_multi_process_system():
     up = subprocess.Popen([sys.executable, '-m', 'vbs_ros', 'up', '--processes', '--config',
                            str(ROOT / 'config' / 'de1.yaml'),
-                           '--set', 'sim.real_time_factor=40'],
+                           # Not 40: five processes on two cores with realistic sensors
+                           # may stall there (docs/sensors.md section 6).
+                           '--set', 'sim.real_time_factor=10'],
                           stderr=subprocess.PIPE, text=True)
     said = []
     try:

@@ -243,9 +243,9 @@ class SupervisorHealth:
         self._valid = True
         self._dropped = False
         measured = config.sensors.model != 'ideal'
-        self.force_window_s = (MEASURED_FORCE_PERIODS if measured else 1) * PERIOD_S
-        self._force_periods: deque[tuple[float, float]] = deque(
-            maxlen=MEASURED_FORCE_PERIODS if measured else 1)  # (sum (N), pairs) a period
+        periods = MEASURED_FORCE_PERIODS if measured else 1
+        self.force_window_s = periods * PERIOD_S
+        self._force_periods: deque[tuple[float, float]] = deque(maxlen=periods)  # sum N, pairs
         self.force_threshold_n = MEASURED_FORCE_WARN_N if measured else UNEXPLAINED_FORCE_WARN_N
         self._force = [0.0, 0]          # this period's sum (N), pairs
         self._flows = [0.0, 0.0, 0]     # sums (kg/s), pairs

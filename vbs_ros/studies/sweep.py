@@ -27,6 +27,7 @@ executor and number of workers fly them.
 
 from __future__ import annotations
 
+import gc
 import importlib
 import math
 import os
@@ -143,6 +144,10 @@ class _Child:
         read, write = os.pipe()
         pid = os.fork()
         if pid == 0:  # the child: fly, send the row, leave without the parent's cleanup
+            # What the parent left for its garbage collector (a ROS node's C++ handles, in a
+            # test run) is the parent's: collected here, without the parent's threads, it
+            # crashed the child (a segfault while garbage-collecting).
+            gc.freeze()
             code = 1
             try:
                 os.close(read)
