@@ -156,10 +156,15 @@ def vbs(*args: str | Path, timeout: float = 120.0) -> subprocess.CompletedProces
                           capture_output=True, text=True, timeout=timeout)
 
 
-def overwritten_copy(bag: Path, target: Path, fraction: float, *, footer: bool) -> Path:
-    """The bag with 4 kB of noise in the messages from ``fraction`` of its file on.
+#: Bytes of noise a damaged copy gets: with realistic sensors a step records about 23
+#: messages, and 4 kB lost once only 21, none of them a state.
+NOISE_BYTES = 16384
 
-    The noise goes into the first chunk that has 4 kB of messages after that point
+
+def overwritten_copy(bag: Path, target: Path, fraction: float, *, footer: bool) -> Path:
+    """The bag with :data:`NOISE_BYTES` of noise in the messages from ``fraction`` of its file on.
+
+    The noise goes into the first chunk that has that much of messages after that point
     (between chunks are only their indexes). The footer is cut off if not ``footer``.
     """
     shutil.copytree(bag, target)
@@ -169,8 +174,9 @@ def overwritten_copy(bag: Path, target: Path, fraction: float, *, footer: bool) 
         chunks = make_reader(stream).get_summary().chunk_indexes
     point = int(len(data) * fraction)
     at = min(max(point, c.chunk_start_offset + 100) for c in chunks
-             if c.chunk_start_offset + c.chunk_length - 4096 > max(point, c.chunk_start_offset))
-    data[at:at + 4096] = random.Random(7).randbytes(4096)
+             if c.chunk_start_offset + c.chunk_length - NOISE_BYTES
+             > max(point, c.chunk_start_offset))
+    data[at:at + NOISE_BYTES] = random.Random(7).randbytes(NOISE_BYTES)
     file.write_bytes(bytes(data if footer else data[:-40]))
     return target
 
